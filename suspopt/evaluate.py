@@ -1,0 +1,93 @@
+"""Evaluate one configuration: design factors, rack-force curve and performance parameters."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from .engine import Engine
+from .errors import ProblemError
+from .geometry import CONVENTIONS, DESIGN_FACTORS
+from .hardpoints import flat_m
+from .performance import CURVE_COLUMNS, PERFORMANCE, evaluate_batch
+
+_ENGINES: dict = {}
+
+
+def engine_for(problem) -> Engine:
+    """The (cached) engine of a problem; hardpoints are graph inputs, so they are not in the key."""
+    key = (
+        problem.vehicle, problem.lateral, problem.aligning, problem.load_case,
+        problem.performance, problem.static_camber_deg, problem.static_toe_deg,
+    )  # fmt: skip
+    if key not in _ENGINES:
+        _ENGINES[key] = Engine(problem)
+    return _ENGINES[key]
+
+
+def _clean(value: float):
+    return None if not math.isfinite(value) else float(value)
+
+
+@dataclass
+class Result:
+    """The evaluation of one configuration.
+
+    Attributes
+    ----------
+    design_factors : dict
+        DESIGN_FACTORS names -> values [mm, deg].
+    performance : dict
+        PERFORMANCE names -> values; ``None`` where the evaluation failed.
+    curve : pandas.DataFrame
+        One row per grid ay: slip, rack force, per-wheel travel, strut length and loads.
+    converged : bool
+    error : str
+        Empty when converged; otherwise the cause.
+    """
+
+    design_factors: dict
+    performance: dict
+    curve: pd.DataFrame
+    converged: bool
+    error: str = ""
+    offsets: dict = field(default_factory=dict)
+    convention: str = "iso"
+
+    def to_dict(self) -> dict:
+        return {
+            "design_factors": dict(self.design_factors),
+            "performance": dict(self.performance),
+            "converged": bool(self.converged),
+            "error": self.error,
+        }
+
+
+def evaluate(problem, offsets: dict | None = None, convention: str = "iso") -> Result:
+    """Evaluate a problem, optionally with hardpoint offsets ``{"h3_dz_mm": 10, ...}``.
+
+    A geometry that does not close, a solve that does not converge or an ay beyond the grip
+    limit gives ``converged = False`` and the cause in ``error``; no NaN is returned as a value
+    (failed values are ``None``).
+    """
+    if convention not in CONVENTIONS:
+        raise ProblemError(f"convention: {convention!r} is not one of {', '.join(CONVENTIONS)}")
+    offsets = dict(offsets or {})
+    config = problem.with_offsets(offsets)
+    engine = engine_for(problem)
+    hp = flat_m(config.hardpoints_mm)[None, :]
+    factors = engine.design_factors(hp, convention)[0]
+    batch = evaluate_batch(engine, hp)
+    curve = pd.DataFrame(batch.curves[0], columns=list(CURVE_COLUMNS))
+    return Result(
+        design_factors={k: _clean(v) for k, v in zip(DESIGN_FACTORS, factors, strict=True)},
+        performance={k: _clean(v) for k, v in zip(PERFORMANCE, batch.performance[0], strict=True)},
+        curve=curve,
+        converged=bool(batch.converged[0]),
+        error=batch.errors[0],
+        offsets=offsets,
+        convention=convention,
+    )

@@ -1,0 +1,299 @@
+"""Problem files: vehicle, hardpoints, tyre, load case and performance windows.
+
+A problem is a TOML file (see ``problems/thesis_mcpherson.toml``). It is read into frozen
+dataclasses that validate themselves; every mistake is one :class:`~suspopt.errors.ProblemError`
+whose message names the file and the dotted key. Hardpoints are stored in suspopt's frame
+(x rearward, y right, z up, mm, left corner); a file in ISO 8855 (x forward, y left, z up) is
+converted on load.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from importlib import resources
+from pathlib import Path
+
+from .errors import ProblemError
+from .hardpoints import HARDPOINTS, apply_offsets
+
+FRAMES = ("x_rear_y_right_z_up", "iso8855")
+DEFAULT_PROBLEM = "thesis_mcpherson.toml"
+
+
+def _finite(key: str, value, *, low=None, high=None, low_open=False) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ProblemError(f"{key}: expected a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ProblemError(f"{key}: must be a finite number, got {value}")
+    if low is not None and (value <= low if low_open else value < low):
+        bound = f"> {low:g}" if low_open else f">= {low:g}"
+        raise ProblemError(f"{key}: must be {bound}, got {value:g}")
+    if high is not None and value > high:
+        raise ProblemError(f"{key}: must be <= {high:g}, got {value:g}")
+    return value
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """Front-axle data of a steady-turn half-car model."""
+
+    front_axle_mass_kg: float
+    roll_gradient_deg_per_g: float
+    loaded_radius_mm: float
+    track_width_m: float
+    cog_height_m: float
+
+    def __post_init__(self):
+        _finite("vehicle.front_axle_mass_kg", self.front_axle_mass_kg, low=0, low_open=True)
+        _finite("vehicle.roll_gradient_deg_per_g", self.roll_gradient_deg_per_g, low=0, high=30)
+        _finite("vehicle.loaded_radius_mm", self.loaded_radius_mm, low=50, high=1000)
+        _finite("vehicle.track_width_m", self.track_width_m, low=0.3, high=4)
+        _finite("vehicle.cog_height_m", self.cog_height_m, low=0, low_open=True, high=5)
+
+
+@dataclass(frozen=True)
+class MagicFormula:
+    """Pacejka '87 pure-slip coefficients a1..a8 and the shape factor C."""
+
+    shape_factor: float
+    coefficients: tuple[float, ...]
+
+    def __post_init__(self):
+        if len(self.coefficients) != 8:
+            raise ProblemError(f"coefficients: expected 8 numbers a1..a8, got {len(self.coefficients)}")
+
+
+@dataclass(frozen=True)
+class LoadCase:
+    """Steady left turn: lateral-acceleration grid from 0 to ``ay_max_mps2``."""
+
+    ay_max_mps2: float
+    ay_points: int
+
+    def __post_init__(self):
+        _finite("load_case.ay_max_mps2", self.ay_max_mps2, low=0, low_open=True, high=30)
+        if isinstance(self.ay_points, bool) or not isinstance(self.ay_points, int):
+            raise ProblemError(f"load_case.ay_points: expected an integer, got {self.ay_points!r}")
+        if not 3 <= self.ay_points <= 1000:
+            raise ProblemError(f"load_case.ay_points: must be in 3..1000, got {self.ay_points}")
+
+
+@dataclass(frozen=True)
+class PerformanceWindows:
+    """Lateral-acceleration windows of the on-centre rate and the drop rate [m/s²]."""
+
+    on_centre_window_mps2: tuple[float, float]
+    drop_window_mps2: tuple[float, float]
+
+    def __post_init__(self):
+        for key in ("on_centre_window_mps2", "drop_window_mps2"):
+            lo, hi = getattr(self, key)
+            if not hi > lo >= 0:
+                raise ProblemError(
+                    f"performance.{key}: expected [low, high] with 0 <= low < high, got [{lo}, {hi}]"
+                )
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Everything the model needs for one corner and its axle.
+
+    ``hardpoints_mm`` maps ``h1`` .. ``h8`` to (x, y, z) in suspopt's frame (x rearward, y right,
+    z up) for the left corner.
+    """
+
+    name: str
+    hardpoints_mm: dict
+    vehicle: Vehicle
+    lateral: MagicFormula
+    aligning: MagicFormula
+    load_case: LoadCase
+    performance: PerformanceWindows
+    static_camber_deg: float = 0.0
+    static_toe_deg: float = 0.0
+    description: str = ""
+    source: str = "<memory>"
+    extra: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def __post_init__(self):
+        missing = [h for h in HARDPOINTS if h not in self.hardpoints_mm]
+        if missing:
+            raise ProblemError(f"hardpoints.{missing[0]}: missing (a McPherson corner needs h1..h8)")
+        for h, p in self.hardpoints_mm.items():
+            if h not in HARDPOINTS:
+                raise ProblemError(f"hardpoints.{h}: unknown hardpoint (expected h1..h8)")
+            if len(p) != 3:
+                raise ProblemError(f"hardpoints.{h}: expected [x, y, z], got {list(p)!r}")
+            for c, v in zip("xyz", p, strict=True):
+                _finite(f"hardpoints.{h}[{c}]", v, low=-1e4, high=1e4)
+        if self.hardpoints_mm["h8"][1] >= 0:
+            raise ProblemError(
+                "hardpoints.h8: the wheel centre must be on the left (y < 0 in x-rear/y-right "
+                f"axes, y > 0 in ISO 8855); got y = {self.hardpoints_mm['h8'][1]:g} mm"
+            )
+        _finite("wheel.static_camber_deg", self.static_camber_deg, low=-10, high=10)
+        _finite("wheel.static_toe_deg", self.static_toe_deg, low=-10, high=10)
+        wc, ws = self.performance.on_centre_window_mps2, self.performance.drop_window_mps2
+        for key, (_, hi) in (("on_centre_window_mps2", wc), ("drop_window_mps2", ws)):
+            if hi > self.load_case.ay_max_mps2 + 1e-12:
+                raise ProblemError(
+                    f"performance.{key}: upper end {hi:g} m/s² is beyond load_case.ay_max_mps2 "
+                    f"= {self.load_case.ay_max_mps2:g}"
+                )
+
+    @property
+    def ay_grid_mps2(self):
+        """The lateral-acceleration grid [m/s²]."""
+        import numpy as np
+
+        return np.linspace(0.0, self.load_case.ay_max_mps2, self.load_case.ay_points)
+
+    def with_offsets(self, offsets: dict | None) -> Problem:
+        """The same problem with hardpoints moved by ``{"h3_dz_mm": 10, ...}``."""
+        if not offsets:
+            return self
+        return replace(self, hardpoints_mm=apply_offsets(self.hardpoints_mm, offsets))
+
+
+# ----------------------------------------------------------------------------------------------
+# Reading TOML
+
+_SCHEMA = {
+    "problem": {"name", "description", "frame", "length_unit"},
+    "vehicle": {
+        "front_axle_mass_kg",
+        "roll_gradient_deg_per_g",
+        "loaded_radius_mm",
+        "track_width_m",
+        "cog_height_m",
+    },
+    "hardpoints": set(HARDPOINTS),
+    "wheel": {"static_camber_deg", "static_toe_deg"},
+    "tyre": {"lateral", "aligning"},
+    "load_case": {"ay_max_mps2", "ay_points"},
+    "performance": {"on_centre_window_mps2", "drop_window_mps2"},
+}
+_REQUIRED = {
+    "vehicle": _SCHEMA["vehicle"],
+    "hardpoints": _SCHEMA["hardpoints"],
+    "tyre": {"lateral", "aligning"},
+    "load_case": {"ay_max_mps2", "ay_points"},
+    "performance": _SCHEMA["performance"],
+}
+
+
+def _check_keys(table: dict, allowed: set, where: str):
+    for key in table:
+        if key not in allowed:
+            name = f"{where}.{key}" if where else key
+            raise ProblemError(f"{name}: unknown key (expected one of: {', '.join(sorted(allowed))})")
+
+
+def _table(doc: dict, key: str) -> dict:
+    value = doc.get(key, {})
+    if not isinstance(value, dict):
+        raise ProblemError(f"{key}: expected a table [{key}]")
+    for req in sorted(_REQUIRED.get(key, ())):
+        if req not in value:
+            raise ProblemError(f"{key}.{req}: missing")
+    return value
+
+
+def _pair(key: str, value) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise ProblemError(f"{key}: expected [low, high], got {value!r}")
+    return (_finite(f"{key}[0]", value[0]), _finite(f"{key}[1]", value[1]))
+
+
+def _magic_formula(tyre: dict, key: str) -> MagicFormula:
+    t = tyre[key]
+    where = f"tyre.{key}"
+    if not isinstance(t, dict):
+        raise ProblemError(f"{where}: expected a table [{where}]")
+    _check_keys(t, {"shape_factor", "coefficients"}, where)
+    for req in ("shape_factor", "coefficients"):
+        if req not in t:
+            raise ProblemError(f"{where}.{req}: missing")
+    coeffs = t["coefficients"]
+    if not isinstance(coeffs, list) or len(coeffs) != 8:
+        raise ProblemError(f"{where}.coefficients: expected a list of 8 numbers a1..a8")
+    return MagicFormula(
+        shape_factor=_finite(f"{where}.shape_factor", t["shape_factor"], low=0, low_open=True, high=5),
+        coefficients=tuple(_finite(f"{where}.coefficients[{i}]", c) for i, c in enumerate(coeffs)),
+    )
+
+
+def problem_from_dict(doc: dict, source: str = "<memory>") -> Problem:
+    """Build a :class:`Problem` from a parsed TOML document; errors name ``source``."""
+    try:
+        _check_keys(doc, set(_SCHEMA), "")
+        meta = _table(doc, "problem")
+        _check_keys(meta, _SCHEMA["problem"], "problem")
+        frame = meta.get("frame", FRAMES[0])
+        if frame not in FRAMES:
+            raise ProblemError(f"problem.frame: {frame!r} is not one of {', '.join(FRAMES)}")
+        if meta.get("length_unit", "mm") != "mm":
+            raise ProblemError(f"problem.length_unit: only 'mm' is supported, got {meta['length_unit']!r}")
+        for key in ("vehicle", "hardpoints", "wheel", "tyre", "load_case", "performance"):
+            _check_keys(_table(doc, key), _SCHEMA[key], key)
+        veh = doc["vehicle"]
+        hp_doc = doc["hardpoints"]
+        hardpoints = {}
+        for h in HARDPOINTS:
+            p = hp_doc[h]
+            if not isinstance(p, list) or len(p) != 3:
+                raise ProblemError(f"hardpoints.{h}: expected [x, y, z] in mm, got {p!r}")
+            x, y, z = (_finite(f"hardpoints.{h}[{c}]", v) for c, v in zip("xyz", p, strict=True))
+            hardpoints[h] = (-x, -y, z) if frame == "iso8855" else (x, y, z)
+        wheel = doc.get("wheel", {})
+        lc = doc["load_case"]
+        perf = doc["performance"]
+        return Problem(
+            name=str(meta.get("name", Path(source).stem)),
+            description=str(meta.get("description", "")),
+            source=source,
+            hardpoints_mm=hardpoints,
+            vehicle=Vehicle(**{k: _finite(f"vehicle.{k}", veh[k]) for k in _SCHEMA["vehicle"]}),
+            lateral=_magic_formula(doc["tyre"], "lateral"),
+            aligning=_magic_formula(doc["tyre"], "aligning"),
+            load_case=LoadCase(
+                ay_max_mps2=_finite("load_case.ay_max_mps2", lc["ay_max_mps2"]),
+                ay_points=lc["ay_points"],
+            ),
+            performance=PerformanceWindows(
+                **{k: _pair(f"performance.{k}", perf[k]) for k in _SCHEMA["performance"]}
+            ),
+            static_camber_deg=_finite("wheel.static_camber_deg", wheel.get("static_camber_deg", 0.0)),
+            static_toe_deg=_finite("wheel.static_toe_deg", wheel.get("static_toe_deg", 0.0)),
+        )
+    except ProblemError as exc:
+        raise ProblemError(f"{source}: {exc}") from None
+
+
+def load_problem(path: str | Path | None = None) -> Problem:
+    """Read a problem file; with no path, the embedded thesis problem.
+
+    Raises
+    ------
+    ProblemError
+        The file is missing, is not valid TOML, or a key is unknown, missing or out of range.
+    """
+    if path is None:
+        text = resources.files("suspopt").joinpath("data", DEFAULT_PROBLEM).read_text("utf-8")
+        source = f"<embedded>/{DEFAULT_PROBLEM}"
+    else:
+        source = str(path)
+        try:
+            text = Path(path).read_text("utf-8")
+        except FileNotFoundError:
+            raise ProblemError(f"{source}: no such file") from None
+        except OSError as exc:
+            raise ProblemError(f"{source}: cannot be read ({exc.strerror})") from None
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemError(f"{source}: not valid TOML ({exc})") from None
+    return problem_from_dict(doc, source)
