@@ -1,0 +1,32 @@
+"""suspopt: McPherson front-suspension design on one CasADi graph.
+
+The pipeline, one module each:
+
+- :mod:`suspopt.problem`      problem files -> frozen, validated dataclasses
+- :mod:`suspopt.hardpoints`   hardpoint names and offsets
+- :mod:`suspopt.geometry`     design factors (pure functions, any suspension type)
+- :mod:`suspopt.kinematics`   knuckle-pose closure equations of a McPherson corner
+- :mod:`suspopt.tyre`         Pacejka '87 lateral force and aligning moment
+- :mod:`suspopt.loadcase`     steady-turn roll, load transfer and slip angle
+- :mod:`suspopt.axle`         the CasADi graph: roll -> travel -> loads -> rack force
+- :mod:`suspopt.engine`       batched (mapped, threaded) calls of the graph
+- :mod:`suspopt.performance`  steering performance parameters from the curve
+- :mod:`suspopt.evaluate`     one configuration, as a result object
+- :mod:`suspopt.travel`       kinematic curves over wheel travel
+- :mod:`suspopt.cli`          the command line
+
+CasADi is imported only by :mod:`suspopt.maths`, the wall the model code is written against.
+"""
+
+from .errors import ModelError, ProblemError
+from .evaluate import Result, evaluate
+from .geometry import DESIGN_FACTORS, design_factors
+from .performance import PERFORMANCE
+from .problem import Problem, load_problem
+from .travel import travel_curves
+
+__all__ = [
+    "DESIGN_FACTORS", "PERFORMANCE", "ModelError", "Problem", "ProblemError", "Result",
+    "design_factors", "evaluate", "load_problem", "travel_curves",
+]  # fmt: skip
+__version__ = "0.1.0"

@@ -41,7 +41,7 @@ POINT_OUTPUTS = (
 class AxleGraph:
     """CasADi functions of one problem; hardpoints ``hp`` (24, m) are an input everywhere."""
 
-    def __init__(self, problem):
+    def __init__(self, problem, side: str = "left"):
         v = problem.vehicle
         self.problem = problem
         self.mass = v.front_axle_mass_kg
@@ -50,9 +50,14 @@ class AxleGraph:
         self.roll_per_mps2 = math.radians(v.roll_gradient_deg_per_g) / G
         hp = m.sym("hp", 24)
         self.hp = hp
+        # the right corner (used only to check the mirror construction) is built from the
+        # mirrored hardpoints; its loads are then given in its own inboard/up directions
+        self.inboard = 1.0 if side == "left" else -1.0
+        corner_hp = hp if side == "left" else hp * m.DM([1, -1, 1] * 8)
         self.corner = Corner.build(
-            hp, self.re, math.radians(problem.static_camber_deg), math.radians(problem.static_toe_deg)
-        )
+            corner_hp, self.re, math.radians(problem.static_camber_deg),
+            math.radians(problem.static_toe_deg), outboard=-self.inboard,
+        )  # fmt: skip
         c = self.corner
         pts = c.points
         design_contact = c.contact_point(c.design_pose(), m.vertcat(0, 0, 1))
@@ -69,8 +74,10 @@ class AxleGraph:
     def _ground_residual(self, x, roll):
         n = ground_normal(roll)
         p = self.corner.contact_point(x, n)
-        return -m.sin(roll) * p[1] + m.cos(roll) * (p[2] - self.roll_centre_z) - (
-            self.ground_z - self.roll_centre_z
+        return (
+            -m.sin(roll) * p[1]
+            + m.cos(roll) * (p[2] - self.roll_centre_z)
+            - (self.ground_z - self.roll_centre_z)
         )
 
     @cached_property
@@ -119,9 +126,7 @@ class AxleGraph:
     def roll_solver(self):
         """(hp, roll, y0) -> (x, L): the pose whose contact point lies on the rolled ground."""
         y, roll = m.sym("y", 8), m.sym("roll")
-        res = m.vertcat(
-            self.corner.residual(y[0:7], y[7], 0), self._ground_residual(y[0:7], roll)
-        )
+        res = m.vertcat(self.corner.residual(y[0:7], y[7], 0), self._ground_residual(y[0:7], roll))
         g = m.Function("roll_g", [y, roll, self.hp], [res])
         return m.rootfinder("roll", g, tol=TOL_M, max_iter=MAX_ITER)
 
@@ -140,7 +145,7 @@ class AxleGraph:
         closure = c.residual(x, ls, s)
         x_s = -m.solve(m.jacobian(closure, x), m.jacobian(closure, s))
         x_s = m.substitute(x_s, s, 0)
-        n, lat = ground_normal(roll), ground_inboard(roll)
+        n, lat = ground_normal(roll), ground_inboard(roll, self.inboard)
         contact = c.contact_point(x, n)
         om = x[0:3]
         omega = angular_velocity(x[3:7], x_s[3:7])
@@ -200,7 +205,8 @@ class AxleGraph:
         steer = m.sign(c_in[2])
         rack = -steer * (c_in[0] - c_out[0])
         rack_moment = -steer * (c_in[1] - c_out[1])
-        residual = m.fmax(m.fmax(c_in[4], c_out[4]), m.fabs(slip_g(alpha, ay)))
+        # a sum, not fmax: fmax would hide a NaN from one wheel behind the other's number
+        residual = c_in[4] + c_out[4] + m.fabs(slip_g(alpha, ay))
         out = m.vertcat(
             rack, rack_moment, alpha, 1e3 * c_in[3], 1e3 * c_out[3], fz_in, fz_out,
             fy_in, fy_out, mz_in, mz_out, 1e3 * y_in[7], 1e3 * y_out[7], residual,
@@ -217,11 +223,15 @@ class AxleGraph:
         )
 
 
-
 def design_factor_expressions(graph: AxleGraph, convention: str):
     """Design factors of the configuration ``graph.hp`` in DESIGN_FACTORS order [mm, deg]."""
-    from .geometry import DESIGN_FACTORS, distance_to_line, steering_axis_iso, steering_axis_thesis
-    from .geometry import wheel_angles
+    from .geometry import (
+        DESIGN_FACTORS,
+        distance_to_line,
+        steering_axis_iso,
+        steering_axis_thesis,
+        wheel_angles,
+    )
 
     c = graph.corner
     pts = c.points

@@ -45,7 +45,9 @@ class Engine:
         self.threads = threads or default_threads()
         self._maps: dict = {}
         self._factors = {
-            c: m.Function(f"factors_{c}", [self.graph.hp], [design_factor_expressions(self.graph, c)])
+            c: m.Function(
+                f"factors_{c}", [self.graph.hp], [design_factor_expressions(self.graph, c)]
+            )
             for c in CONVENTIONS
         }
 
@@ -66,7 +68,10 @@ class Engine:
         alpha0 = self.slip.start(ay)
         vals = self._call("point", self.graph.point, hp.T, ay[None, :], alpha0[None, :])
         residual = vals[:, _RESIDUAL]
-        ok = np.isfinite(vals).all(axis=1) & (residual <= ACCEPT_M)
+        struts = vals[
+            :, [POINT_OUTPUTS.index("strut_inner_mm"), POINT_OUTPUTS.index("strut_outer_mm")]
+        ]
+        ok = np.isfinite(vals).all(axis=1) & (residual <= ACCEPT_M) & (struts > 0).all(axis=1)
         return PointBatch(vals, ok)
 
     def slopes(self, hp: np.ndarray, ay: np.ndarray):

@@ -71,8 +71,11 @@ class Corner:
     loaded_radius: float
 
     @classmethod
-    def build(cls, hp, loaded_radius_m: float, camber_rad: float = 0.0, toe_rad: float = 0.0):
-        """Corner of the left side (wheel centre y < 0) from a 24-vector h1x .. h8z [m]."""
+    def build(
+        cls, hp, loaded_radius_m: float, camber_rad: float = 0.0, toe_rad: float = 0.0,
+        outboard: float = -1.0,
+    ):  # fmt: skip
+        """Corner from a 24-vector h1x .. h8z [m]; ``outboard`` -1 for the left side, +1 right."""
         pts = {h: hp[3 * i : 3 * i + 3] for i, h in enumerate(HARDPOINTS)}
         arm_axis = m.unit(pts["h1"] - pts["h2"])
         arm_centre = foot_on_line(pts["h3"], pts["h1"], pts["h2"])
@@ -82,7 +85,7 @@ class Corner:
         b0 = m.horzcat(x_k, y_k, z_k)
         om0 = foot_on_line(pts["h6"], pts["h5"], pts["h4"])
         local = {h: b0.T @ (pts[h] - om0) for h in KNUCKLE_POINTS}
-        axle = design_spin_axis(camber_rad, toe_rad, outboard=-1.0)
+        axle = design_spin_axis(camber_rad, toe_rad, outboard=outboard)
         return cls(
             hp=hp,
             points=pts,
@@ -142,6 +145,6 @@ def ground_normal(roll_rad):
     return m.vertcat(0, -m.sin(roll_rad), m.cos(roll_rad))
 
 
-def ground_inboard(roll_rad):
-    """Unit vector along the rolled ground toward the left corner's inboard side (+y)."""
-    return m.vertcat(0, m.cos(roll_rad), m.sin(roll_rad))
+def ground_inboard(roll_rad, inboard: float = 1.0):
+    """Unit vector along the rolled ground toward the corner's inboard side (+y for the left)."""
+    return inboard * m.vertcat(0, m.cos(roll_rad), m.sin(roll_rad))

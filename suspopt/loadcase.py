@@ -50,7 +50,9 @@ def _first_peak_deg(problem, ay):
     k = falls[0] if len(falls) else len(grid) - 1
     lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
     res = minimize_scalar(
-        lambda a: -axle_lateral_force_n(problem, ay, a), bounds=(lo, hi), method="bounded",
+        lambda a: -axle_lateral_force_n(problem, ay, a),
+        bounds=(lo, hi),
+        method="bounded",
         options={"xatol": 1e-10},
     )
     return float(res.x)
@@ -77,7 +79,7 @@ class SlipTable:
     @classmethod
     def build(cls, problem, n: int = 2001) -> SlipTable:
         limit = grip_limit_mps2(problem)
-        top = min(problem.load_case.ay_max_mps2, limit)
+        top = min(problem.load_case.ay_max_mps2, limit * (1 - 1e-9))
         ay = np.linspace(0.0, top, n)
         alpha = np.array([slip_angle_deg(problem, a) for a in ay])
         return cls(ay, alpha, limit)
@@ -98,5 +100,7 @@ def slip_angle_deg(problem, ay_mps2: float) -> float:
     if axle_lateral_force_n(problem, ay_mps2, peak) < m * ay_mps2:
         raise ValueError(f"ay = {ay_mps2:g} m/s² is beyond the axle's grip limit")
     return float(
-        brentq(lambda a: axle_lateral_force_n(problem, ay_mps2, a) - m * ay_mps2, 0.0, peak, xtol=1e-13)
+        brentq(
+            lambda a: axle_lateral_force_n(problem, ay_mps2, a) - m * ay_mps2, 0.0, peak, xtol=1e-13
+        )
     )

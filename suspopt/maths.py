@@ -58,4 +58,5 @@ def rootfinder(name: str, residual, *, tol: float, max_iter: int):
     ``fast_newton`` returns whatever its last iterate was when it fails (or NaN); callers must
     check the residual of every solution themselves.
     """
-    return ca.rootfinder(name, "fast_newton", residual, {"abstol": tol, "max_iter": max_iter})
+    opts = {"abstol": tol, "max_iter": max_iter, "error_on_fail": False}
+    return ca.rootfinder(name, "fast_newton", residual, opts)

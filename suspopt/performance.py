@@ -40,14 +40,27 @@ class BatchResult:
     errors: list
 
 
-def _failure_text(ay, residual, cause=""):
-    if cause:
-        return cause
-    if not np.isfinite(residual):
-        return f"the corner kinematics diverged at ay = {ay:.4g} m/s² (no closed geometry)"
+def _failure_text(ay, row) -> str:
+    """Why the axle point ``row`` (POINT_OUTPUTS values) at ``ay`` is not a result."""
+    from .axle import ACCEPT_M, POINT_OUTPUTS
+
+    out = dict(zip(POINT_OUTPUTS, row, strict=True))
+    residual = out["residual"]
+    if not np.isfinite(residual) or residual > 1.0:
+        return (
+            f"the corner kinematics diverged at ay = {ay:.4g} m/s²: no closed geometry reaches the "
+            "wheel travel this roll needs"
+        )
+    if residual > ACCEPT_M:
+        return (
+            f"the corner kinematics did not close at ay = {ay:.4g} m/s² "
+            f"(residual {residual * 1e3:.3g} mm > {ACCEPT_M * 1e3:g} mm)"
+        )
+    if min(out["strut_inner_mm"], out["strut_outer_mm"]) <= 0:
+        return f"the strut would need a negative length at ay = {ay:.4g} m/s² (no real geometry)"
     return (
-        f"the corner kinematics did not close at ay = {ay:.4g} m/s² "
-        f"(residual {residual * 1e3:.3g} mm > {1e-6:g} mm)"
+        f"the mechanism is singular at ay = {ay:.4g} m/s²: the rack cannot steer the wheel there, "
+        "so no rack force is defined"
     )
 
 
@@ -69,7 +82,8 @@ def evaluate_batch(engine, hp: np.ndarray) -> BatchResult:
     limit = engine.slip.grip_limit_mps2
     if prob.load_case.ay_max_mps2 > limit:
         msg = (
-            f"load_case.ay_max_mps2 = {prob.load_case.ay_max_mps2:g} m/s² is beyond the axle's grip "
+            f"load_case.ay_max_mps2 = {prob.load_case.ay_max_mps2:g} m/s² is beyond the axle's "
+            "grip "
             f"limit of {limit:.6g} m/s²; no slip angle gives m·ay there"
         )
         return BatchResult(perf, curves, np.zeros(n, dtype=bool), [msg] * n)
@@ -85,7 +99,7 @@ def evaluate_batch(engine, hp: np.ndarray) -> BatchResult:
         if not ok[i].all():
             j = int(np.argmin(ok[i]))
             converged[i] = False
-            errors[i] = _failure_text(ays[j], vals[i, j, idx["residual"]])
+            errors[i] = _failure_text(ays[j], vals[i, j])
     for col, name in enumerate(CURVE_COLUMNS[1:], start=1):
         curves[:, :, col] = vals[:, :k, idx[name]]
     force = vals[:, :, idx["rack_force_N"]]
@@ -108,10 +122,10 @@ def evaluate_batch(engine, hp: np.ndarray) -> BatchResult:
         perf[good, PERFORMANCE.index("max_rack_force_N")] = f_max
         perf[good, PERFORMANCE.index("slip_at_max_deg")] = at_max.column("slip_deg")
         perf[good, PERFORMANCE.index("ay_at_max_mps2")] = ay_star[good]
-        for i, fine in zip(good, at_max.ok, strict=True):
+        for j, (i, fine) in enumerate(zip(good, at_max.ok, strict=True)):
             if not fine:
                 converged[i] = False
-                errors[i] = _failure_text(ay_star[i], at_max.values[0, -1])
+                errors[i] = _failure_text(ay_star[i], at_max.values[j])
     perf[~converged] = np.nan
     return BatchResult(perf, curves, converged, errors)
 

@@ -1,0 +1,174 @@
+"""Command line: ``suspopt COMMAND [PROBLEM] [options]`` (also ``python cli.py ...``).
+
+Exit codes: 0 success, 1 the model failed for this geometry or load case, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+from .errors import ModelError, ProblemError
+
+log = logging.getLogger("suspopt")
+
+UNITS = {
+    "deg": "deg",
+    "mm": "mm",
+    "N": "N",
+    "mps2": "m/s²",
+    "N_per_deg": "N/deg",
+    "N_per_mps2": "N/(m/s²)",
+}
+
+
+def _unit(name: str) -> str:
+    for suffix in ("N_per_deg", "N_per_mps2", "mps2", "deg", "mm", "N"):
+        if name.endswith("_" + suffix):
+            return UNITS[suffix]
+    return ""
+
+
+def _parse_offsets(items) -> dict:
+    from .hardpoints import parse_offset_name
+
+    offsets = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise ProblemError(f"--offset {item!r}: expected NAME=VALUE, e.g. h3_dz_mm=10")
+        parse_offset_name(name.strip())
+        try:
+            offsets[name.strip()] = float(value)
+        except ValueError:
+            raise ProblemError(
+                f"--offset {name}: {value!r} is not a number of millimetres"
+            ) from None
+    return offsets
+
+
+def _table(title: str, values: dict) -> str:
+    lines = [title]
+    for k, v in values.items():
+        shown = "failed" if v is None else f"{v:12.4f}"
+        lines.append(f"  {k:<28s}{shown:>12s} {_unit(k)}")
+    return "\n".join(lines)
+
+
+def cmd_evaluate(args) -> int:
+    from .evaluate import evaluate
+    from .problem import load_problem
+
+    problem = load_problem(args.problem)
+    result = evaluate(problem, _parse_offsets(args.offset), convention=args.convention)
+    if args.plot:
+        from .plots import rack_force_curves
+
+        perf = result.performance
+        marks = None
+        if result.converged:
+            marks = [(perf["ay_at_max_mps2"], perf["slip_at_max_deg"], perf["max_rack_force_N"])]
+        paths = rack_force_curves([result.curve], args.plot, marks=marks, title=problem.name)
+        log.info("wrote %s", ", ".join(map(str, paths)))
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2, allow_nan=False))
+    else:
+        print(f"{problem.name}  ({problem.source})")
+        if result.offsets:
+            print("offsets: " + ", ".join(f"{k}={v:g}" for k, v in result.offsets.items()))
+        print(_table(f"Design factors ({args.convention})", result.design_factors))
+        print(_table("Steering performance", result.performance))
+        print("converged" if result.converged else f"FAILED: {result.error}")
+    return 0 if result.converged else 1
+
+
+def cmd_kinematics(args) -> int:
+    import numpy as np
+
+    from .plots import travel_figure
+    from .problem import load_problem
+    from .travel import travel_curves
+
+    problem = load_problem(args.problem)
+    if args.travel <= 0 or args.step <= 0:
+        raise ProblemError("--travel and --step: must be positive millimetres")
+    travel = np.arange(-args.travel, args.travel + 1e-9, args.step)
+    df = travel_curves(problem, _parse_offsets(args.offset), travel, args.rack)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    df.to_csv(out / "kinematics.csv", index=False)
+    travel_figure(df, out, title=f"{problem.name}: kinematics over wheel travel")
+    bad = int((~df["converged"]).sum())
+    print(f"wrote {out / 'kinematics.csv'} and {out / 'kinematics.png'} ({len(df)} positions)")
+    if bad:
+        reached = df.loc[df["converged"], "wheel_travel_mm"]
+        print(
+            f"FAILED at {bad} of {len(df)} positions: no closed geometry beyond wheel travel "
+            f"{reached.min():g} .. {reached.max():g} mm"
+        )
+        return 1
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="suspopt", description=__doc__.splitlines()[0])
+    p.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def problem_arg(sp):
+        sp.add_argument(
+            "problem",
+            nargs="?",
+            default=None,
+            help="problem TOML (default: embedded thesis problem)",
+        )
+        sp.add_argument(
+            "--offset",
+            action="append",
+            metavar="NAME=MM",
+            help="hardpoint offset, e.g. h3_dz_mm=10 (repeatable)",
+        )
+
+    e = sub.add_parser(
+        "evaluate", help="design factors and steering performance of one configuration"
+    )
+    problem_arg(e)
+    e.add_argument("--convention", choices=["iso", "thesis"], default="iso")
+    e.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    e.add_argument("--plot", metavar="DIR", help="write rack force vs ay and vs slip as PNG")
+    e.set_defaults(func=cmd_evaluate)
+
+    k = sub.add_parser("kinematics", help="design factors over wheel travel, CSV and PNG")
+    problem_arg(k)
+    k.add_argument("--out", default="results/kinematics", metavar="DIR")
+    k.add_argument("--travel", type=float, default=100.0, help="wheel travel each way [mm]")
+    k.add_argument("--step", type=float, default=2.0, help="travel step [mm]")
+    k.add_argument("--rack", type=float, default=0.0, help="rack travel held [mm]")
+    k.set_defaults(func=cmd_kinematics)
+    return p
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: 2 for usage errors, 0 for --help
+        return int(exc.code or 0)
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING, format="%(message)s"
+    )
+    try:
+        return args.func(args)
+    except ProblemError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except ModelError as exc:
+        print(f"failed: {exc}", file=sys.stderr)
+        return 1
+
+
+def main_exit():
+    sys.exit(main())

@@ -1,0 +1,66 @@
+"""Figures (matplotlib, Agg backend: files only, no screen needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def _save(fig, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def rack_force_curves(curves, out_dir, *, labels=None, title="", marks=None, prefix="rack_force"):
+    """Rack force against ay and against slip angle, one line per curve DataFrame.
+
+    ``marks`` is an optional list of (ay, slip, force) maxima to mark. Returns the two paths.
+    """
+    out_dir = Path(out_dir)
+    paths = []
+    for x, xlabel, name in (
+        ("ay_mps2", "lateral acceleration ay [m/s²]", "vs_ay"),
+        ("slip_deg", "slip angle [deg]", "vs_slip"),
+    ):
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        for i, c in enumerate(curves):
+            ax.plot(c[x], c["rack_force_N"], lw=1.4, label=None if labels is None else labels[i])
+        for ay, slip, force in marks or []:
+            ax.plot(ay if x == "ay_mps2" else slip, force, "kx", ms=8)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("net rack force [N] (+ centring)")
+        ax.set_title(title or "Rack force in a steady left turn")
+        ax.grid(True, alpha=0.4)
+        if labels:
+            ax.legend(fontsize=8)
+        paths.append(_save(fig, out_dir / f"{prefix}_{name}.png"))
+    return paths
+
+
+def travel_figure(df, out_dir, title=""):
+    """Kinematic design factors, track change and roll-centre height over wheel travel."""
+    cols = [
+        ("camber_deg", "camber [deg]"), ("toe_deg", "toe [deg] (+ in)"),
+        ("castor_deg", "castor [deg]"), ("kpi_deg", "KPI [deg]"),
+        ("castor_trail_mm", "castor trail [mm]"), ("scrub_radius_mm", "scrub radius [mm]"),
+        ("kingpin_offset_wc_mm", "kingpin offset at WC [mm]"),
+        ("castor_offset_wc_mm", "castor offset at WC [mm]"),
+        ("track_change_mm", "track change [mm]"),
+        ("roll_centre_height_mm", "roll-centre height [mm]"),
+    ]  # fmt: skip
+    fig, axes = plt.subplots(2, 5, figsize=(16, 6.4))
+    ok = df[df["converged"]]
+    for ax, (col, label) in zip(axes.ravel(), cols, strict=True):
+        ax.plot(ok[col], ok["wheel_travel_mm"], lw=1.4)
+        ax.set_xlabel(label, fontsize=9)
+        ax.set_ylabel("wheel travel [mm] (+ bump)", fontsize=8)
+        ax.grid(True, alpha=0.4)
+    fig.suptitle(title or "Kinematics over wheel travel")
+    return _save(fig, Path(out_dir) / "kinematics.png")

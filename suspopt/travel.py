@@ -1,0 +1,96 @@
+"""Kinematic curves of one corner over wheel travel (thesis Figures 3.3 and 3.5).
+
+Wheel travel is the vertical displacement of the wheel centre from design, positive in bump.
+Each position is solved from the previous one (continuation outward from design), with the rack
+held at a given travel. At every position the design factors are recomputed from the moved
+points, the road meeting the tyre at its lowest point.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from . import maths as m
+from .axle import ACCEPT_M
+from .evaluate import engine_for
+from .geometry import STEERING_AXIS_FACTORS, design_factors, roll_centre_z
+from .hardpoints import flat_m
+
+TRAVEL_COLUMNS = (
+    "wheel_travel_mm", "rack_travel_mm", "strut_length_mm", "camber_deg", "toe_deg",
+    *STEERING_AXIS_FACTORS, "track_change_mm", "roll_centre_height_mm", "converged",
+)  # fmt: skip
+
+
+def _solve_branch(graph, hp, targets_m, rack_m, y_start):
+    sols, y = [], y_start
+    for z in targets_m:
+        y_new = m.to_numpy(graph.travel_solver(hp, z, rack_m, y)).ravel()
+        res = m.to_numpy(graph.closure_residual(hp, y_new[:7], y_new[7], rack_m)).ravel()
+        h8 = m.to_numpy(graph.pose_points(hp, y_new[:7])[3]).ravel()
+        err = (
+            max(np.max(np.abs(res)), abs(h8[2] - hp[23] - z))
+            if np.all(np.isfinite(y_new))
+            else np.inf
+        )
+        ok = bool(err <= ACCEPT_M)
+        sols.append((y_new, ok))
+        if not ok:  # beyond here the mechanism cannot be followed; mark the rest failed
+            sols.extend((np.full(8, np.nan), False) for _ in targets_m[len(sols) :])
+            break
+        y = y_new
+    return sols
+
+
+def travel_curves(problem, offsets=None, travel_mm=None, rack_travel_mm: float = 0.0):
+    """Design factors, track change and roll-centre height over wheel travel.
+
+    Parameters
+    ----------
+    travel_mm : array_like, optional
+        Wheel-centre travel positions [mm], default -100 .. 100 in 2 mm steps; must contain 0
+        or be solvable by continuation from design.
+    rack_travel_mm : float
+        Rack position held during the sweep [mm].
+
+    Returns
+    -------
+    pandas.DataFrame with TRAVEL_COLUMNS.
+    """
+    config = problem.with_offsets(offsets)
+    graph = engine_for(problem).graph
+    hp = flat_m(config.hardpoints_mm)
+    travel = (
+        np.arange(-100.0, 100.0 + 1e-9, 2.0) if travel_mm is None else np.asarray(travel_mm, float)
+    )
+    rack = rack_travel_mm * 1e-3
+    y0 = m.to_numpy(graph.design_guess(hp)).ravel()
+    order = np.argsort(travel)
+    t_sorted = travel[order] * 1e-3
+    split = np.searchsorted(t_sorted, 0.0)
+    up = _solve_branch(graph, hp, t_sorted[split:], rack, y0)
+    down = _solve_branch(graph, hp, t_sorted[:split][::-1], rack, y0)[::-1]
+    sols = [None] * len(travel)
+    for j, s in zip(order, down + up, strict=True):
+        sols[j] = s
+    h = config.hardpoints_mm
+    re = problem.vehicle.loaded_radius_mm
+    contact0 = m.to_numpy(graph.pose_points(hp, y0[:7])[5]).ravel() * 1e3
+    rows = []
+    for t, (y, ok) in zip(travel, sols, strict=True):
+        row = {"wheel_travel_mm": t, "rack_travel_mm": rack_travel_mm, "converged": ok}
+        if ok:
+            p3, p5, p6, p8, axle, contact = (
+                m.to_numpy(v).ravel() * 1e3 for v in graph.pose_points(hp, y[:7])
+            )
+            axle /= 1e3
+            f = design_factors(p3, h["h4"], p8, re, spin_axis=axle)
+            row.update({k: f[k] for k in ("camber_deg", "toe_deg", *STEERING_AXIS_FACTORS)})
+            row["strut_length_mm"] = y[7] * 1e3
+            row["track_change_mm"] = 2.0 * (contact0[1] - contact[1])
+            body = {k: np.array(h[k]) for k in ("h1", "h2", "h4")}
+            z_rc = roll_centre_z(body["h1"], body["h2"], p3, body["h4"], p5, contact)
+            row["roll_centre_height_mm"] = float(z_rc - contact[2])
+        rows.append(row)
+    return pd.DataFrame(rows, columns=list(TRAVEL_COLUMNS))

@@ -1,0 +1,44 @@
+import numpy as np
+import pytest
+
+from suspopt import load_problem
+from suspopt.evaluate import engine_for
+from suspopt.hardpoints import flat_m
+
+
+@pytest.fixture(scope="session")
+def problem():
+    return load_problem()
+
+
+@pytest.fixture(scope="session")
+def engine(problem):
+    return engine_for(problem)
+
+
+@pytest.fixture(scope="session")
+def graph(engine):
+    return engine.graph
+
+
+@pytest.fixture(scope="session")
+def hp(problem):
+    return flat_m(problem.hardpoints_mm)
+
+
+def column(x):
+    """A CasADi result as a flat float array."""
+    from suspopt.maths import to_numpy
+
+    return to_numpy(x).ravel()
+
+
+@pytest.fixture(scope="session")
+def col():
+    return column
+
+
+def mirror(p):
+    q = np.array(p, dtype=float)
+    q[..., 1] *= -1
+    return q
