@@ -30,7 +30,7 @@ def main(repeats: int = 5):
         suspopt.evaluate(problem, {"h3_dz_mm": (i % 21) - 10})
         warm.append(time.perf_counter() - t)
     print(f"evaluate, cold process (imports + graph + slip table): median {statistics.median(cold):.3f} s")
-    print(f"evaluate, warm (graph cached):                         median {statistics.median(warm) * 1e3:.2f} ms")
+    print(f"evaluate, warm (graph cached): median {statistics.median(warm) * 1e3:.2f} ms")
 
 
 if __name__ == "__main__":

@@ -13,6 +13,8 @@ The pipeline, one module each:
 - :mod:`suspopt.performance`  steering performance parameters from the curve
 - :mod:`suspopt.evaluate`     one configuration, as a result object
 - :mod:`suspopt.travel`       kinematic curves over wheel travel
+- :mod:`suspopt.designs`      designs of experiments over hardpoint offsets
+- :mod:`suspopt.sweep`        chunked, resumable forward sweeps to disk
 - :mod:`suspopt.cli`          the command line
 
 CasADi is imported only by :mod:`suspopt.maths`, the wall the model code is written against.
@@ -23,10 +25,11 @@ from .evaluate import Result, evaluate
 from .geometry import DESIGN_FACTORS, design_factors
 from .performance import PERFORMANCE
 from .problem import Problem, load_problem
+from .sweep import sweep
 from .travel import travel_curves
 
 __all__ = [
     "DESIGN_FACTORS", "PERFORMANCE", "ModelError", "Problem", "ProblemError", "Result",
-    "design_factors", "evaluate", "load_problem", "travel_curves",
+    "design_factors", "evaluate", "load_problem", "sweep", "travel_curves",
 ]  # fmt: skip
 __version__ = "0.1.0"

@@ -118,9 +118,7 @@ class AxleGraph:
     def closure_residual(self):
         """(hp, x, strut_length, rack_travel) -> the seven closure residuals [m]."""
         x, ls = m.sym("x", 7), m.sym("ls", 2)
-        return m.Function(
-            "closure", [self.hp, x, ls[0], ls[1]], [self.corner.residual(x, ls[0], ls[1])]
-        )
+        return m.Function("closure", [self.hp, x, ls[0], ls[1]], [self.corner.residual(x, ls[0], ls[1])])
 
     @cached_property
     def roll_solver(self):
@@ -159,9 +157,7 @@ class AxleGraph:
         m_axis = m.dot(axis, m.cross(contact - p["h3"], force) + moment)
         rod = m.unit(p["h6"] - c.points["h7"])
         q_moment = m_axis * rod[1] / m.dot(rod, m.cross(axis, p["h6"] - p["h3"]))
-        residual = m.norm_inf(
-            m.vertcat(m.substitute(closure, s, 0), self._ground_residual(x, roll))
-        )
+        residual = m.norm_inf(m.vertcat(m.substitute(closure, s, 0), self._ground_residual(x, roll)))
         travel = p["h8"][2] - c.points["h8"][2]
         return m.Function(
             "corner_loads",

@@ -44,9 +44,7 @@ def _parse_offsets(items) -> dict:
         try:
             offsets[name.strip()] = float(value)
         except ValueError:
-            raise ProblemError(
-                f"--offset {name}: {value!r} is not a number of millimetres"
-            ) from None
+            raise ProblemError(f"--offset {name}: {value!r} is not a number of millimetres") from None
     return offsets
 
 
@@ -113,6 +111,34 @@ def cmd_kinematics(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from .problem import load_problem
+    from .sweep import sweep
+
+    problem = load_problem(args.problem).with_offsets(_parse_offsets(args.offset))
+    out = Path(args.out or f"results/{args.design}")
+    factors = [f.strip() for f in args.factors.split(",") if f.strip()] if args.factors else None
+    try:
+        df = sweep(
+            problem, args.design, factors=factors, levels=args.levels, samples=args.samples,
+            range_mm=args.range, seed=args.seed, convention=args.convention, workers=args.workers,
+            out=out, fmt=args.format, resume=args.resume, progress=not args.quiet,
+            chunk_size=args.chunk_size,
+        )  # fmt: skip
+    except KeyboardInterrupt:
+        done = len(list((out / "chunks").glob("rows_*.parquet")))
+        print(f"interrupted: {done} finished chunks kept in {out}; rerun with --resume", file=sys.stderr)
+        return 130
+    failed = int((~df["converged"]).sum())
+    manifest = json.loads((out / "manifest.json").read_text())
+    if not args.quiet:
+        print(
+            f"{len(df)} configurations ({failed} failed) in {manifest['wall_time_s']:.2f} s -> "
+            f"{out / ('sweep.' + args.format)}"
+        )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="suspopt", description=__doc__.splitlines()[0])
     p.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
@@ -132,14 +158,29 @@ def build_parser() -> argparse.ArgumentParser:
             help="hardpoint offset, e.g. h3_dz_mm=10 (repeatable)",
         )
 
-    e = sub.add_parser(
-        "evaluate", help="design factors and steering performance of one configuration"
-    )
+    e = sub.add_parser("evaluate", help="design factors and steering performance of one configuration")
     problem_arg(e)
     e.add_argument("--convention", choices=["iso", "thesis"], default="iso")
     e.add_argument("--json", action="store_true", help="print JSON instead of a table")
     e.add_argument("--plot", metavar="DIR", help="write rack force vs ay and vs slip as PNG")
     e.set_defaults(func=cmd_evaluate)
+
+    s = sub.add_parser("sweep", help="design of experiments over hardpoint offsets, to disk")
+    problem_arg(s)
+    s.add_argument("--design", choices=["thesis512", "factorial", "lhs", "sobol"], default="thesis512")
+    s.add_argument("--levels", type=int, default=3, help="factorial levels per factor")
+    s.add_argument("--samples", type=int, default=512, help="configurations of lhs and sobol")
+    s.add_argument("--range", type=float, default=None, metavar="MM", help="offsets span +-MM (default 10)")
+    s.add_argument("--factors", default=None, help="comma-separated offset names (default: thesis' eight)")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--convention", choices=["iso", "thesis"], default="iso")
+    s.add_argument("--workers", type=int, default=None, help="threads of the mapped graph")
+    s.add_argument("--format", choices=["parquet", "csv"], default="parquet")
+    s.add_argument("--out", default=None, metavar="DIR", help="default results/DESIGN")
+    s.add_argument("--resume", action="store_true", help="keep finished chunks in DIR, compute the rest")
+    s.add_argument("--chunk-size", type=int, default=256, help="configurations per chunk")
+    s.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    s.set_defaults(func=cmd_sweep)
 
     k = sub.add_parser("kinematics", help="design factors over wheel travel, CSV and PNG")
     problem_arg(k)
@@ -157,9 +198,7 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: 2 for usage errors, 0 for --help
         return int(exc.code or 0)
-    logging.basicConfig(
-        level=logging.INFO if args.verbose else logging.WARNING, format="%(message)s"
-    )
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(message)s")
     try:
         return args.func(args)
     except ProblemError as exc:

@@ -7,8 +7,10 @@ count). Everything above this module passes arrays of hardpoint vectors and gets
 
 from __future__ import annotations
 
+import logging
 import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -18,6 +20,12 @@ from .geometry import CONVENTIONS, DESIGN_FACTORS
 from .loadcase import SlipTable
 
 _RESIDUAL = POINT_OUTPUTS.index("residual")
+log = logging.getLogger("suspopt")
+
+
+def cache_dir() -> Path:
+    """Where compiled graphs are kept: ``$SUSPOPT_CACHE`` or ``~/.cache/suspopt``."""
+    return Path(os.environ.get("SUSPOPT_CACHE", Path.home() / ".cache" / "suspopt"))
 
 
 def default_threads() -> int:
@@ -36,41 +44,57 @@ class PointBatch:
 
 
 class Engine:
-    """Evaluates the axle graph of one problem on batches of hardpoint vectors [m]."""
+    """Evaluates the axle graph of one problem on batches of hardpoint vectors [m].
 
-    def __init__(self, problem, threads: int | None = None):
+    With ``compiled=True`` the graph is generated as C, compiled once per model into
+    :func:`cache_dir` and loaded from there (several times faster than CasADi's virtual machine);
+    without a C compiler it falls back to the virtual machine.
+    """
+
+    def __init__(self, problem, threads: int | None = None, compiled: bool = False):
         self.problem = problem
         self.graph = AxleGraph(problem)
         self.slip = SlipTable.build(problem)
         self.threads = threads or default_threads()
         self._maps: dict = {}
-        self._factors = {
-            c: m.Function(
-                f"factors_{c}", [self.graph.hp], [design_factor_expressions(self.graph, c)]
-            )
+        factors = [
+            m.Function(f"factors_{c}", [self.graph.hp], [design_factor_expressions(self.graph, c)])
             for c in CONVENTIONS
-        }
+        ]
+        fns = [self.graph.point, self.graph.point_slope, *factors]
+        self.compiled = False
+        if compiled:
+            loaded = m.compile_functions(fns, cache_dir())
+            if loaded is None:
+                log.warning("no C compiler found: running the graph in CasADi's virtual machine")
+            else:
+                fns, self.compiled = loaded, True
+        self._point, self._slope = fns[0], fns[1]
+        self._factors = dict(zip(CONVENTIONS, fns[2:], strict=True))
 
     def _mapped(self, key: str, fn, n: int):
-        if (key, n) not in self._maps:
-            mode = "thread" if n > 1 and self.threads > 1 else "serial"
-            self._maps[(key, n)] = fn.map(n, mode, self.threads) if mode == "thread" else fn.map(n)
-        return self._maps[(key, n)]
+        threads = min(self.threads, n)
+        if (key, n, threads) not in self._maps:
+            mapped = fn.map(n, "thread", threads) if threads > 1 else fn.map(n)
+            self._maps[(key, n, threads)] = mapped
+        return self._maps[(key, n, threads)]
 
     def _call(self, key: str, fn, *columns) -> np.ndarray:
+        """Call ``fn`` on the columns; batches are padded to a power of two (few maps to keep)."""
         n = columns[0].shape[1]
-        out = self._mapped(key, fn, n)(*columns)
-        return m.to_numpy(out).T
+        size = 1 << max(0, (n - 1).bit_length())
+        if size != n:
+            columns = [np.hstack([c, np.repeat(c[:, :1], size - n, axis=1)]) for c in columns]
+        out = self._mapped(key, fn, size)(*columns)
+        return m.to_numpy(out).T[:n]
 
     def points(self, hp: np.ndarray, ay: np.ndarray) -> PointBatch:
         """Axle outputs at rows of ``hp`` (k, 24) and lateral accelerations ``ay`` (k,)."""
         ay = np.asarray(ay, dtype=float)
         alpha0 = self.slip.start(ay)
-        vals = self._call("point", self.graph.point, hp.T, ay[None, :], alpha0[None, :])
+        vals = self._call("point", self._point, hp.T, ay[None, :], alpha0[None, :])
         residual = vals[:, _RESIDUAL]
-        struts = vals[
-            :, [POINT_OUTPUTS.index("strut_inner_mm"), POINT_OUTPUTS.index("strut_outer_mm")]
-        ]
+        struts = vals[:, [POINT_OUTPUTS.index("strut_inner_mm"), POINT_OUTPUTS.index("strut_outer_mm")]]
         ok = np.isfinite(vals).all(axis=1) & (residual <= ACCEPT_M) & (struts > 0).all(axis=1)
         return PointBatch(vals, ok)
 
@@ -78,7 +102,7 @@ class Engine:
         """Rack force, its derivative in ay by AD, and the ok flag, at (hp row, ay) pairs."""
         ay = np.asarray(ay, dtype=float)
         alpha0 = self.slip.start(ay)
-        vals = self._call("slope", self.graph.point_slope, hp.T, ay[None, :], alpha0[None, :])
+        vals = self._call("slope", self._slope, hp.T, ay[None, :], alpha0[None, :])
         ok = np.isfinite(vals).all(axis=1) & (vals[:, 2] <= ACCEPT_M)
         return vals[:, 0], vals[:, 1], ok
 

@@ -16,14 +16,15 @@ from .performance import CURVE_COLUMNS, PERFORMANCE, evaluate_batch
 _ENGINES: dict = {}
 
 
-def engine_for(problem) -> Engine:
+def engine_for(problem, compiled: bool = False) -> Engine:
     """The (cached) engine of a problem; hardpoints are graph inputs, so they are not in the key."""
     key = (
+        compiled,
         problem.vehicle, problem.lateral, problem.aligning, problem.load_case,
         problem.performance, problem.static_camber_deg, problem.static_toe_deg,
     )  # fmt: skip
     if key not in _ENGINES:
-        _ENGINES[key] = Engine(problem)
+        _ENGINES[key] = Engine(problem, compiled=compiled)
     return _ENGINES[key]
 
 

@@ -173,9 +173,7 @@ def design_factors(
 
     if convention not in CONVENTIONS:
         raise ProblemError(f"convention: {convention!r} is not one of {', '.join(CONVENTIONS)}")
-    lower, upper, wc = (
-        np.asarray(p, dtype=float) * 1e-3 for p in (axis_lower, axis_upper, wheel_centre)
-    )
+    lower, upper, wc = (np.asarray(p, dtype=float) * 1e-3 for p in (axis_lower, axis_upper, wheel_centre))
     re = float(loaded_radius) * 1e-3
     if wc[1] == 0:
         raise ProblemError("wheel_centre: y = 0 gives no side; the left wheel has y < 0")

@@ -37,9 +37,7 @@ def parse_offset_name(name: str) -> tuple[str, int]:
     """``"h3_dz_mm"`` -> ``("h3", 2)``; anything else raises :class:`ProblemError`."""
     m = _OFFSET.match(name)
     if not m:
-        raise ProblemError(
-            f"{name}: not an offset name (expected hN_dx_mm, hN_dy_mm or hN_dz_mm, N in 1..8)"
-        )
+        raise ProblemError(f"{name}: not an offset name (expected hN_dx_mm, hN_dy_mm or hN_dz_mm, N in 1..8)")
     return m.group(1), "xyz".index(m.group(2))
 
 

@@ -70,19 +70,33 @@ def grip_limit_mps2(problem) -> float:
 
 @dataclass(frozen=True)
 class SlipTable:
-    """Slip angle over ay, with a lower-bound lookup used as Newton's starting point."""
+    """Slip angle over ay, with a lower-bound lookup used as Newton's starting point.
+
+    Made by vectorised bisection on [0, first grid peak of the axle force], so every tabulated
+    value is at or below the true root (Newton from below converges monotonically on the
+    concave rising branch of the tyre curve).
+    """
 
     ay_mps2: np.ndarray
     alpha_deg: np.ndarray
     grip_limit_mps2: float
 
     @classmethod
-    def build(cls, problem, n: int = 2001) -> SlipTable:
+    def build(cls, problem, n: int = 801) -> SlipTable:
         limit = grip_limit_mps2(problem)
         top = min(problem.load_case.ay_max_mps2, limit * (1 - 1e-9))
         ay = np.linspace(0.0, top, n)
-        alpha = np.array([slip_angle_deg(problem, a) for a in ay])
-        return cls(ay, alpha, limit)
+        need = problem.vehicle.front_axle_mass_kg * ay
+        grid = np.linspace(0.0, 30.0, 301)
+        s = axle_lateral_force_n(problem, ay[:, None], grid[None, :])
+        rising = np.diff(s, axis=1) > 0
+        first_fall = np.where(rising.all(axis=1), len(grid) - 1, np.argmin(rising, axis=1))
+        lo, hi = np.zeros(n), grid[first_fall]
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            below = axle_lateral_force_n(problem, ay, mid) < need
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        return cls(ay, lo, limit)
 
     def start(self, ay_mps2):
         """Largest tabulated slip at or below ay: below the root, where Newton is monotone."""
@@ -100,7 +114,5 @@ def slip_angle_deg(problem, ay_mps2: float) -> float:
     if axle_lateral_force_n(problem, ay_mps2, peak) < m * ay_mps2:
         raise ValueError(f"ay = {ay_mps2:g} m/s² is beyond the axle's grip limit")
     return float(
-        brentq(
-            lambda a: axle_lateral_force_n(problem, ay_mps2, a) - m * ay_mps2, 0.0, peak, xtol=1e-13
-        )
+        brentq(lambda a: axle_lateral_force_n(problem, ay_mps2, a) - m * ay_mps2, 0.0, peak, xtol=1e-13)
     )

@@ -60,3 +60,46 @@ def rootfinder(name: str, residual, *, tol: float, max_iter: int):
     """
     opts = {"abstol": tol, "max_iter": max_iter, "error_on_fail": False}
     return ca.rootfinder(name, "fast_newton", residual, opts)
+
+
+def compile_functions(functions, cache_dir, flags=("-O1",)):
+    """Generate C for CasADi functions, compile each once into ``cache_dir``, load the binaries.
+
+    The binary is named by a hash of the generated code, CasADi's version and the flags, so a
+    changed model compiles anew and an unchanged one loads at once. The compilers run in
+    parallel. Returns the loaded functions, or ``None`` when no C compiler is available.
+    """
+    import hashlib
+    import os
+    import shutil
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    cc = os.environ.get("CC", "gcc")
+    if shutil.which(cc) is None:
+        return None
+    cache_dir = Path(cache_dir)
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    jobs, paths = [], []
+    for fn in functions:
+        gen = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
+        gen.add(fn)
+        code = gen.dump()
+        key = hashlib.sha256(f"{ca.__version__} {flags} {code}".encode()).hexdigest()[:20]
+        lib = cache_dir / f"{fn.name()}_{key}.so"
+        paths.append(lib)
+        if lib.exists():
+            continue
+        tmp = Path(tempfile.mkdtemp(dir=cache_dir))
+        (tmp / "f.c").write_text(code)
+        cmd = [cc, *flags, "-fPIC", "-shared", "-o", str(tmp / "f.so"), str(tmp / "f.c"), "-lm"]
+        jobs.append((subprocess.Popen(cmd, stderr=subprocess.PIPE), tmp, lib))
+    for proc, tmp, lib in jobs:
+        _, err = proc.communicate()
+        if proc.returncode != 0:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise RuntimeError(f"compiling {lib.name} failed: {err.decode(errors='replace')[:500]}")
+        os.replace(tmp / "f.so", lib)  # atomic: a half-written binary is never loaded
+        shutil.rmtree(tmp, ignore_errors=True)
+    return [ca.external(fn.name(), str(lib)) for fn, lib in zip(functions, paths, strict=True)]

@@ -26,7 +26,7 @@ CURVE_COLUMNS = (
     "strut_inner_mm", "strut_outer_mm", "fz_inner_N", "fz_outer_N", "fy_inner_N", "fy_outer_N",
     "mz_inner_Nm", "mz_outer_Nm",
 )  # fmt: skip
-REL_TOL_AY = 1e-9
+REL_TOL_AY = 1e-12
 MAX_REFINE = 60
 
 

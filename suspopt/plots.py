@@ -5,14 +5,18 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
-def _save(fig, path: Path) -> Path:
+def _save(fig, path: Path, tight: bool = False) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
+    if tight:
+        fig.tight_layout()
+    else:  # fixed margins: tight_layout costs a full extra draw
+        fig.subplots_adjust(left=0.14, bottom=0.13, right=0.97, top=0.92)
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
@@ -63,4 +67,40 @@ def travel_figure(df, out_dir, title=""):
         ax.set_ylabel("wheel travel [mm] (+ bump)", fontsize=8)
         ax.grid(True, alpha=0.4)
     fig.suptitle(title or "Kinematics over wheel travel")
-    return _save(fig, Path(out_dir) / "kinematics.png")
+    return _save(fig, Path(out_dir) / "kinematics.png", tight=True)
+
+
+def overlaid_curves(curves, out_dir, note=""):
+    """Rack force vs ay and vs slip for many configurations overlaid (thesis Figure 4.9)."""
+    out_dir = Path(out_dir)
+    paths = []
+    for x, xlabel, name in (
+        ("ay_mps2", "lateral acceleration ay [m/s²]", "vs_ay"),
+        ("slip_deg", "slip angle [deg]", "vs_slip"),
+    ):
+        from matplotlib.collections import LineCollection
+
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        xs = curves.pivot(index="config_id", columns="ay_mps2", values=x).to_numpy()
+        ys = curves.pivot(index="config_id", columns="ay_mps2", values="rack_force_N").to_numpy()
+        lines = LineCollection(np.dstack([xs, ys]), lw=0.5, alpha=0.35, color="tab:blue")
+        ax.add_collection(lines)
+        ax.autoscale()
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("net rack force [N] (+ centring)")
+        ax.set_title(f"Rack force, all configurations{note}", fontsize=10)
+        ax.grid(True, alpha=0.4)
+        paths.append(_save(fig, out_dir / f"rack_force_{name}.png"))
+    return paths
+
+
+def castor_scatter(rows, out_dir):
+    """Castor angle against maximum rack force (thesis Figure 5.4)."""
+    fig, ax = plt.subplots(figsize=(6.0, 4.2))
+    size = 10 if len(rows) <= 5000 else 2
+    ax.scatter(rows["castor_deg"], rows["max_rack_force_N"].astype(float), s=size, alpha=0.6)
+    ax.set_xlabel("castor [deg]")
+    ax.set_ylabel("max rack force [N]")
+    ax.set_title("Castor against maximum rack force", fontsize=10)
+    ax.grid(True, alpha=0.4)
+    return _save(fig, Path(out_dir) / "castor_vs_max_rack_force.png")

@@ -63,9 +63,7 @@ class MagicFormula:
 
     def __post_init__(self):
         if len(self.coefficients) != 8:
-            raise ProblemError(
-                f"coefficients: expected 8 numbers a1..a8, got {len(self.coefficients)}"
-            )
+            raise ProblemError(f"coefficients: expected 8 numbers a1..a8, got {len(self.coefficients)}")
 
 
 @dataclass(frozen=True)
@@ -95,8 +93,7 @@ class PerformanceWindows:
             lo, hi = getattr(self, key)
             if not hi > lo >= 0:
                 raise ProblemError(
-                    f"performance.{key}: expected [low, high] with 0 <= low < high, "
-                    f"got [{lo}, {hi}]"
+                    f"performance.{key}: expected [low, high] with 0 <= low < high, got [{lo}, {hi}]"
                 )
 
 
@@ -124,9 +121,7 @@ class Problem:
     def __post_init__(self):
         missing = [h for h in HARDPOINTS if h not in self.hardpoints_mm]
         if missing:
-            raise ProblemError(
-                f"hardpoints.{missing[0]}: missing (a McPherson corner needs h1..h8)"
-            )
+            raise ProblemError(f"hardpoints.{missing[0]}: missing (a McPherson corner needs h1..h8)")
         for h, p in self.hardpoints_mm.items():
             if h not in HARDPOINTS:
                 raise ProblemError(f"hardpoints.{h}: unknown hardpoint (expected h1..h8)")
@@ -194,9 +189,7 @@ def _check_keys(table: dict, allowed: set, where: str):
     for key in table:
         if key not in allowed:
             name = f"{where}.{key}" if where else key
-            raise ProblemError(
-                f"{name}: unknown key (expected one of: {', '.join(sorted(allowed))})"
-            )
+            raise ProblemError(f"{name}: unknown key (expected one of: {', '.join(sorted(allowed))})")
 
 
 def _table(doc: dict, key: str) -> dict:
@@ -228,9 +221,7 @@ def _magic_formula(tyre: dict, key: str) -> MagicFormula:
     if not isinstance(coeffs, list) or len(coeffs) != 8:
         raise ProblemError(f"{where}.coefficients: expected a list of 8 numbers a1..a8")
     return MagicFormula(
-        shape_factor=_finite(
-            f"{where}.shape_factor", t["shape_factor"], low=0, low_open=True, high=5
-        ),
+        shape_factor=_finite(f"{where}.shape_factor", t["shape_factor"], low=0, low_open=True, high=5),
         coefficients=tuple(_finite(f"{where}.coefficients[{i}]", c) for i, c in enumerate(coeffs)),
     )
 
@@ -245,9 +236,7 @@ def problem_from_dict(doc: dict, source: str = "<memory>") -> Problem:
         if frame not in FRAMES:
             raise ProblemError(f"problem.frame: {frame!r} is not one of {', '.join(FRAMES)}")
         if meta.get("length_unit", "mm") != "mm":
-            raise ProblemError(
-                f"problem.length_unit: only 'mm' is supported, got {meta['length_unit']!r}"
-            )
+            raise ProblemError(f"problem.length_unit: only 'mm' is supported, got {meta['length_unit']!r}")
         for key in ("vehicle", "hardpoints", "wheel", "tyre", "load_case", "performance"):
             _check_keys(_table(doc, key), _SCHEMA[key], key)
         veh = doc["vehicle"]
@@ -277,9 +266,7 @@ def problem_from_dict(doc: dict, source: str = "<memory>") -> Problem:
             performance=PerformanceWindows(
                 **{k: _pair(f"performance.{k}", perf[k]) for k in _SCHEMA["performance"]}
             ),
-            static_camber_deg=_finite(
-                "wheel.static_camber_deg", wheel.get("static_camber_deg", 0.0)
-            ),
+            static_camber_deg=_finite("wheel.static_camber_deg", wheel.get("static_camber_deg", 0.0)),
             static_toe_deg=_finite("wheel.static_toe_deg", wheel.get("static_toe_deg", 0.0)),
         )
     except ProblemError as exc:

@@ -29,11 +29,7 @@ def _solve_branch(graph, hp, targets_m, rack_m, y_start):
         y_new = m.to_numpy(graph.travel_solver(hp, z, rack_m, y)).ravel()
         res = m.to_numpy(graph.closure_residual(hp, y_new[:7], y_new[7], rack_m)).ravel()
         h8 = m.to_numpy(graph.pose_points(hp, y_new[:7])[3]).ravel()
-        err = (
-            max(np.max(np.abs(res)), abs(h8[2] - hp[23] - z))
-            if np.all(np.isfinite(y_new))
-            else np.inf
-        )
+        err = max(np.max(np.abs(res)), abs(h8[2] - hp[23] - z)) if np.all(np.isfinite(y_new)) else np.inf
         ok = bool(err <= ACCEPT_M)
         sols.append((y_new, ok))
         if not ok:  # beyond here the mechanism cannot be followed; mark the rest failed
@@ -61,9 +57,7 @@ def travel_curves(problem, offsets=None, travel_mm=None, rack_travel_mm: float =
     config = problem.with_offsets(offsets)
     graph = engine_for(problem).graph
     hp = flat_m(config.hardpoints_mm)
-    travel = (
-        np.arange(-100.0, 100.0 + 1e-9, 2.0) if travel_mm is None else np.asarray(travel_mm, float)
-    )
+    travel = np.arange(-100.0, 100.0 + 1e-9, 2.0) if travel_mm is None else np.asarray(travel_mm, float)
     rack = rack_travel_mm * 1e-3
     y0 = m.to_numpy(graph.design_guess(hp)).ravel()
     order = np.argsort(travel)

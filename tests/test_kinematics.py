@@ -66,9 +66,7 @@ def test_rigid_knuckle_and_links(sweep, graph, hp, problem, col):
     arm, rod = np.linalg.norm(d["h3"] - o), np.linalg.norm(d["h6"] - d["h7"])
     rigid = {(a, b): np.linalg.norm(d[a] - d[b]) for a, b in itertools.combinations(KNUCKLE, 2)}
     for travel, rack, y in sweep:
-        p = dict(
-            zip(KNUCKLE, (col(v) * 1e3 for v in graph.pose_points(hp, y[:7])[:4]), strict=True)
-        )
+        p = dict(zip(KNUCKLE, (col(v) * 1e3 for v in graph.pose_points(hp, y[:7])[:4]), strict=True))
         for (a, b), length in rigid.items():
             assert np.linalg.norm(p[a] - p[b]) == pytest.approx(length, abs=1e-8), (
                 travel,

@@ -32,9 +32,7 @@ def test_maximum_located_to_1e6_relative(base, engine, hp, problem):
     assert perf["max_rack_force_N"] == pytest.approx(-res.fun, rel=1e-9)
     fine = np.linspace(grid[k - 1], grid[k + 1], 201)
     assert max(force(a) for a in fine) <= perf["max_rack_force_N"] * (1 + 1e-12)
-    assert perf["slip_at_max_deg"] == pytest.approx(
-        slip_angle_deg(problem, perf["ay_at_max_mps2"]), abs=1e-8
-    )
+    assert perf["slip_at_max_deg"] == pytest.approx(slip_angle_deg(problem, perf["ay_at_max_mps2"]), abs=1e-8)
 
 
 def test_window_rates(base, engine, hp, problem):

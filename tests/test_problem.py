@@ -14,10 +14,7 @@ TEXT = (ROOT / "problems" / "thesis_mcpherson.toml").read_text()
 
 
 def test_embedded_default_is_the_problems_file(problem):
-    assert (
-        load_problem(ROOT / "problems" / "thesis_mcpherson.toml").hardpoints_mm
-        == problem.hardpoints_mm
-    )
+    assert load_problem(ROOT / "problems" / "thesis_mcpherson.toml").hardpoints_mm == problem.hardpoints_mm
     assert problem.hardpoints_mm["h4"] == (1758.84, -572.697, 798.379)
     assert problem.vehicle.front_axle_mass_kg == 945.0
     assert problem.load_case.ay_points == 21

@@ -40,9 +40,7 @@ def test_loads_balance_the_turn(engine, hp, problem):
     fz_in, fz_out = out.column("fz_inner_N"), out.column("fz_outer_N")
     np.testing.assert_allclose(fz_in + fz_out, mass * G, rtol=1e-14)
     np.testing.assert_allclose(fz_out - fz_in, 2 * mass * ay * h_w, rtol=1e-12)
-    np.testing.assert_allclose(
-        out.column("fy_inner_N") + out.column("fy_outer_N"), mass * ay, rtol=1e-9
-    )
+    np.testing.assert_allclose(out.column("fy_inner_N") + out.column("fy_outer_N"), mass * ay, rtol=1e-9)
     # the slip angle is the smallest root: compare with bracketing (brentq) on the tyre model
     for a, alpha in zip(ay, out.column("slip_deg"), strict=True):
         assert alpha == pytest.approx(slip_angle_deg(problem, a), abs=1e-8)

@@ -22,9 +22,7 @@ def test_lateral_force_hand_values(problem, fz):
     bcd = a3 * math.sin(a4 * math.atan(a5 * fz))
     assert lateral_force(fz, 0.0, problem.lateral) == 0.0
     h = 1e-6
-    slope = (lateral_force(fz, h, problem.lateral) - lateral_force(fz, -h, problem.lateral)) / (
-        2 * h
-    )
+    slope = (lateral_force(fz, h, problem.lateral) - lateral_force(fz, -h, problem.lateral)) / (2 * h)
     assert slope == pytest.approx(bcd, rel=1e-8)
     alpha = np.linspace(0, 40, 400001)
     assert lateral_force(fz, alpha, problem.lateral).max() == pytest.approx(d, rel=1e-9)
@@ -49,12 +47,8 @@ def test_aligning_moment_hand_values(problem, fz):
     d = a1 * fz**2 + a2 * fz
     bcd = (a3 * fz**2 + a4 * fz) / math.exp(a5 * fz)
     h = 1e-6
-    slope = (
-        aligning_moment(fz, h, problem.aligning) - aligning_moment(fz, -h, problem.aligning)
-    ) / (2 * h)
+    slope = (aligning_moment(fz, h, problem.aligning) - aligning_moment(fz, -h, problem.aligning)) / (2 * h)
     assert slope == pytest.approx(bcd, rel=1e-7)
     assert slope < 0  # MODEL.md: Mz < 0 at small slip, it steers the wheel out of the turn
     alpha = np.linspace(0, 20, 200001)
-    assert np.abs(aligning_moment(fz, alpha, problem.aligning)).max() == pytest.approx(
-        abs(d), rel=1e-8
-    )
+    assert np.abs(aligning_moment(fz, alpha, problem.aligning)).max() == pytest.approx(abs(d), rel=1e-8)
