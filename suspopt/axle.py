@@ -181,8 +181,11 @@ class AxleGraph:
     @cached_property
     def point(self):
         """(hp [24, m], ay [m/s²], alpha0 [deg]) -> the POINT_OUTPUTS column."""
-        prob = self.problem
         hp, ay, alpha0 = m.msym("hp", 24), m.msym("ay"), m.msym("alpha0")
+        return m.Function("axle_point", [hp, ay, alpha0], [self._point_expression(hp, ay, alpha0)])
+
+    def _point_expression(self, hp, ay, alpha0):
+        prob = self.problem
         slip_g, slip_rf = self._slip()
         alpha = slip_rf(alpha0, ay)
         fz_in = self.mass * (G / 2 - ay * self.h_over_w)
@@ -207,13 +210,13 @@ class AxleGraph:
             rack, rack_moment, alpha, 1e3 * c_in[3], 1e3 * c_out[3], fz_in, fz_out,
             fy_in, fy_out, mz_in, mz_out, 1e3 * y_in[7], 1e3 * y_out[7], residual,
         )  # fmt: skip
-        return m.Function("axle_point", [hp, ay, alpha0], [out])
+        return out
 
     @cached_property
     def point_slope(self):
         """(hp, ay, alpha0) -> [rack force, d rack force / d ay, residual], by AD."""
         hp, ay, alpha0 = m.msym("hp", 24), m.msym("ay"), m.msym("alpha0")
-        out = self.point(hp, ay, alpha0)
+        out = self._point_expression(hp, ay, alpha0)  # inline, so AD differentiates only F
         return m.Function(
             "axle_slope", [hp, ay, alpha0], [m.vertcat(out[0], m.jacobian(out[0], ay), out[-1])]
         )

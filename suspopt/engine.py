@@ -64,7 +64,9 @@ class Engine:
         fns = [self.graph.point, self.graph.point_slope, *factors]
         self.compiled = False
         if compiled:
-            loaded = m.compile_functions(fns, cache_dir())
+            # the slope function is 3x the point's code and called a third as often: -O0 halves
+            # its compile time for a small cost in run time
+            loaded = m.compile_functions(fns, cache_dir(), flags_for={"axle_slope": ("-O0",)})
             if loaded is None:
                 log.warning("no C compiler found: running the graph in CasADi's virtual machine")
             else:

@@ -62,12 +62,13 @@ def rootfinder(name: str, residual, *, tol: float, max_iter: int):
     return ca.rootfinder(name, "fast_newton", residual, opts)
 
 
-def compile_functions(functions, cache_dir, flags=("-O1",)):
+def compile_functions(functions, cache_dir, flags=("-O1",), flags_for=None):
     """Generate C for CasADi functions, compile each once into ``cache_dir``, load the binaries.
 
     The binary is named by a hash of the generated code, CasADi's version and the flags, so a
     changed model compiles anew and an unchanged one loads at once. The compilers run in
-    parallel. Returns the loaded functions, or ``None`` when no C compiler is available.
+    parallel; ``flags_for`` maps a function name to its own flags. Returns the loaded functions,
+    or ``None`` when no C compiler is available.
     """
     import hashlib
     import os
@@ -83,17 +84,18 @@ def compile_functions(functions, cache_dir, flags=("-O1",)):
     cache_dir.mkdir(parents=True, exist_ok=True)
     jobs, paths = [], []
     for fn in functions:
+        fl = tuple((flags_for or {}).get(fn.name(), flags))
         gen = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
         gen.add(fn)
         code = gen.dump()
-        key = hashlib.sha256(f"{ca.__version__} {flags} {code}".encode()).hexdigest()[:20]
+        key = hashlib.sha256(f"{ca.__version__} {fl} {code}".encode()).hexdigest()[:20]
         lib = cache_dir / f"{fn.name()}_{key}.so"
         paths.append(lib)
         if lib.exists():
             continue
         tmp = Path(tempfile.mkdtemp(dir=cache_dir))
         (tmp / "f.c").write_text(code)
-        cmd = [cc, *flags, "-fPIC", "-shared", "-o", str(tmp / "f.so"), str(tmp / "f.c"), "-lm"]
+        cmd = [cc, *fl, "-fPIC", "-shared", "-o", str(tmp / "f.so"), str(tmp / "f.c"), "-lm"]
         jobs.append((subprocess.Popen(cmd, stderr=subprocess.PIPE), tmp, lib))
     for proc, tmp, lib in jobs:
         _, err = proc.communicate()
