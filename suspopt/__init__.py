@@ -14,7 +14,7 @@ The pipeline, one module each:
 - :mod:`suspopt.evaluate`     one configuration, as a result object
 - :mod:`suspopt.travel`       kinematic curves over wheel travel
 - :mod:`suspopt.designs`      designs of experiments over hardpoint offsets
-- :mod:`suspopt.sweep`        chunked, resumable forward sweeps to disk
+- :mod:`suspopt.sweeps`       chunked, resumable forward sweeps to disk
 - :mod:`suspopt.cli`          the command line
 
 CasADi is imported only by :mod:`suspopt.maths`, the wall the model code is written against.
@@ -25,7 +25,7 @@ from .evaluate import Result, evaluate
 from .geometry import DESIGN_FACTORS, design_factors
 from .performance import PERFORMANCE
 from .problem import Problem, load_problem
-from .sweep import sweep
+from .sweeps import sweep
 from .travel import travel_curves
 
 __all__ = [

@@ -113,7 +113,7 @@ def cmd_kinematics(args) -> int:
 
 def cmd_sweep(args) -> int:
     from .problem import load_problem
-    from .sweep import sweep
+    from .sweeps import sweep
 
     problem = load_problem(args.problem).with_offsets(_parse_offsets(args.offset))
     out = Path(args.out or f"results/{args.design}")

@@ -11,11 +11,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import suspopt.sweep as sweep_module
+import suspopt.sweeps as sweep_module
 from suspopt import evaluate
 from suspopt.cli import main
 from suspopt.hardpoints import THESIS_FACTORS
-from suspopt.sweep import sweep
+from suspopt.sweeps import sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 SDF = ["kpi_deg", "castor_deg", "scrub_radius_mm", "kingpin_offset_wc_mm", "castor_trail_mm",
