@@ -15,6 +15,7 @@ The pipeline, one module each:
 - :mod:`suspopt.travel`       kinematic curves over wheel travel
 - :mod:`suspopt.designs`      designs of experiments over hardpoint offsets
 - :mod:`suspopt.sweeps`       chunked, resumable forward sweeps to disk
+- :mod:`suspopt.inverse`      inverse design with IPOPT on the same graph
 - :mod:`suspopt.cli`          the command line
 
 CasADi is imported only by :mod:`suspopt.maths`, the wall the model code is written against.
@@ -23,13 +24,15 @@ CasADi is imported only by :mod:`suspopt.maths`, the wall the model code is writ
 from .errors import ModelError, ProblemError
 from .evaluate import Result, evaluate
 from .geometry import DESIGN_FACTORS, design_factors
+from .inverse import InverseResult, inverse, load_targets
 from .performance import PERFORMANCE
 from .problem import Problem, load_problem
 from .sweeps import sweep
 from .travel import travel_curves
 
 __all__ = [
-    "DESIGN_FACTORS", "PERFORMANCE", "ModelError", "Problem", "ProblemError", "Result",
-    "design_factors", "evaluate", "load_problem", "sweep", "travel_curves",
+    "DESIGN_FACTORS", "PERFORMANCE", "InverseResult", "ModelError", "Problem", "ProblemError",
+    "Result", "design_factors", "evaluate", "inverse", "load_problem", "load_targets", "sweep",
+    "travel_curves",
 ]  # fmt: skip
 __version__ = "0.1.0"

@@ -1,6 +1,7 @@
 """Command line: ``suspopt COMMAND [PROBLEM] [options]`` (also ``python cli.py ...``).
 
-Exit codes: 0 success, 1 the model failed for this geometry or load case, 2 bad input.
+Exit codes: 0 success, 1 the model failed for this geometry or load case, 2 bad input,
+3 inverse design: targets unreachable inside the design space.
 """
 
 from __future__ import annotations
@@ -69,7 +70,10 @@ def cmd_evaluate(args) -> int:
         marks = None
         if result.converged:
             marks = [(perf["ay_at_max_mps2"], perf["slip_at_max_deg"], perf["max_rack_force_N"])]
-        paths = rack_force_curves([result.curve], args.plot, marks=marks, title=problem.name)
+        from .evaluate import dense_curve
+
+        curve = dense_curve(problem, result.offsets)
+        paths = rack_force_curves([curve], args.plot, marks=marks, title=problem.name)
         log.info("wrote %s", ", ".join(map(str, paths)))
     if args.json:
         print(json.dumps(result.to_dict(), indent=2, allow_nan=False))
@@ -139,6 +143,36 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_inverse(args) -> int:
+    from .inverse import inverse, load_targets, write_outputs
+    from .problem import load_problem
+
+    problem = load_problem(args.problem).with_offsets(_parse_offsets(args.offset))
+    if not args.targets:
+        raise ProblemError("--targets: a targets file is required (see problems/targets_example.toml)")
+    targets = load_targets(args.targets)
+    result = inverse(problem, targets, starts=args.starts, seed=args.seed, convention=args.convention)
+    out = Path(args.out)
+    write_outputs(result, problem, out)
+    ok = sum(s["ipopt_status"] == "Solve_Succeeded" for s in result.starts)
+    print(f"{result.status}: {result.message}")
+    print(
+        f"{len(result.starts)} starts ({ok} converged), {result.iterations} IPOPT iterations, "
+        f"{result.wall_time_s:.2f} s"
+    )
+    if result.offsets_mm:
+        print("offsets: " + ", ".join(f"{k}={v:+.3f}" for k, v in result.offsets_mm.items()))
+    for e in result.targets:
+        want = f"{e['target']:g}" if "target" in e else f"[{e['min']}, {e['max']}]"
+        got = "failed" if e["achieved"] is None else f"{e['achieved']:.4f}"
+        verdict = "met" if e["met"] else "MISSED"
+        print(f"  {e['kind']:<10s} {e['name']:<28s} want {want:<16s} got {got:<12s} {verdict}")
+    for a in result.active:
+        print(f"  active: {a.get('bound', a.get('constraint'))} at its {a['at']}")
+    print(f"wrote {out / 'inverse.json'}")
+    return {"solved": 0, "unreachable": 3}.get(result.status, 1)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="suspopt", description=__doc__.splitlines()[0])
     p.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
@@ -181,6 +215,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--chunk-size", type=int, default=256, help="configurations per chunk")
     s.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     s.set_defaults(func=cmd_sweep)
+
+    inv = sub.add_parser("inverse", help="IPOPT finds hardpoint offsets that meet target performance")
+    problem_arg(inv)
+    inv.add_argument("--targets", metavar="TARGETS.toml", help="targets, constraints and design space")
+    inv.add_argument("--starts", type=int, default=8, help="multi-start count")
+    inv.add_argument("--seed", type=int, default=0)
+    inv.add_argument("--convention", choices=["iso", "thesis"], default="iso")
+    inv.add_argument("--out", default="results/inverse", metavar="DIR")
+    inv.set_defaults(func=cmd_inverse)
 
     k = sub.add_parser("kinematics", help="design factors over wheel travel, CSV and PNG")
     problem_arg(k)

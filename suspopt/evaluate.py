@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
 import pandas as pd
 
 from .engine import Engine
@@ -91,3 +92,15 @@ def evaluate(problem, offsets: dict | None = None, convention: str = "iso") -> R
         offsets=offsets,
         convention=convention,
     )
+
+
+def dense_curve(problem, offsets: dict | None = None, points: int = 121) -> pd.DataFrame:
+    """Rack force and slip on a fine ay grid, for plots (failed points are dropped)."""
+    engine = engine_for(problem)
+    hp = flat_m(problem.with_offsets(offsets).hardpoints_mm)
+    ay = np.linspace(0.0, min(problem.load_case.ay_max_mps2, engine.slip.grip_limit_mps2), points)
+    batch = engine.points(np.repeat(hp[None, :], points, axis=0), ay)
+    df = pd.DataFrame(
+        {"ay_mps2": ay, "slip_deg": batch.column("slip_deg"), "rack_force_N": batch.column("rack_force_N")}
+    )
+    return df[batch.ok].reset_index(drop=True)

@@ -52,6 +52,11 @@ def to_float(x) -> float:
     return float(ca.DM(x))
 
 
+def nlpsol(name: str, nlp: dict, opts: dict):
+    """IPOPT on an NLP dict {"x", "f", "g"}."""
+    return ca.nlpsol(name, "ipopt", nlp, opts)
+
+
 def rootfinder(name: str, residual, *, tol: float, max_iter: int):
     """Newton rootfinder that can be code-generated (CasADi ``fast_newton``).
 

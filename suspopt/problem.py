@@ -9,6 +9,7 @@ converted on load.
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
 from dataclasses import dataclass, field, replace
@@ -297,3 +298,51 @@ def load_problem(path: str | Path | None = None) -> Problem:
     except tomllib.TOMLDecodeError as exc:
         raise ProblemError(f"{source}: not valid TOML ({exc})") from None
     return problem_from_dict(doc, source)
+
+
+def problem_to_toml(problem: Problem, comment: str = "") -> str:
+    """The problem as a TOML file in suspopt's frame, readable by :func:`load_problem`."""
+
+    def num(v) -> str:
+        return repr(float(v))
+
+    v = problem.vehicle
+    lines = [f"# {line}" for line in comment.splitlines()] + [
+        "[problem]",
+        f"name = {json.dumps(problem.name)}",  # JSON strings are TOML basic strings
+        f"description = {json.dumps(problem.description)}",
+        'frame = "x_rear_y_right_z_up"',
+        'length_unit = "mm"',
+        "",
+        "[vehicle]",
+        *(f"{k} = {num(getattr(v, k))}" for k in _SCHEMA["vehicle"]),
+        "",
+        "[hardpoints]",
+        *(f"{h} = [{', '.join(num(c) for c in problem.hardpoints_mm[h])}]" for h in HARDPOINTS),
+        "",
+        "[wheel]",
+        f"static_camber_deg = {num(problem.static_camber_deg)}",
+        f"static_toe_deg = {num(problem.static_toe_deg)}",
+    ]
+    for key, mf in (("lateral", problem.lateral), ("aligning", problem.aligning)):
+        lines += [
+            "",
+            f"[tyre.{key}]",
+            f"shape_factor = {num(mf.shape_factor)}",
+            f"coefficients = [{', '.join(num(c) for c in mf.coefficients)}]",
+        ]
+    perf = problem.performance
+    lines += [
+        "",
+        "[load_case]",
+        f"ay_max_mps2 = {num(problem.load_case.ay_max_mps2)}",
+        f"ay_points = {problem.load_case.ay_points}",
+        "",
+        "[performance]",
+        *(
+            f"{k} = [{num(getattr(perf, k)[0])}, {num(getattr(perf, k)[1])}]"
+            for k in ("on_centre_window_mps2", "drop_window_mps2")
+        ),
+        "",
+    ]
+    return "\n".join(lines)
