@@ -16,11 +16,15 @@ The pipeline, one module each:
 - :mod:`suspopt.designs`      designs of experiments over hardpoint offsets
 - :mod:`suspopt.sweeps`       chunked, resumable forward sweeps to disk
 - :mod:`suspopt.inverse`      inverse design with IPOPT on the same graph
+- :mod:`suspopt.regression`   the thesis' polynomial models, elimination, VIF, CV R²
+- :mod:`suspopt.sensitivity`  exact local (AD) and global (Sobol) sensitivities
+- :mod:`suspopt.analysis`     the statistical study of a sweep; :mod:`suspopt.report` writes it
 - :mod:`suspopt.cli`          the command line
 
 CasADi is imported only by :mod:`suspopt.maths`, the wall the model code is written against.
 """
 
+from .analysis import Analysis, analyze
 from .errors import ModelError, ProblemError
 from .evaluate import Result, evaluate
 from .geometry import DESIGN_FACTORS, design_factors
@@ -31,8 +35,8 @@ from .sweeps import sweep
 from .travel import travel_curves
 
 __all__ = [
-    "DESIGN_FACTORS", "PERFORMANCE", "InverseResult", "ModelError", "Problem", "ProblemError",
-    "Result", "design_factors", "evaluate", "inverse", "load_problem", "load_targets", "sweep",
+    "DESIGN_FACTORS", "PERFORMANCE", "Analysis", "InverseResult", "ModelError", "Problem", "ProblemError",
+    "Result", "analyze", "design_factors", "evaluate", "inverse", "load_problem", "load_targets", "sweep",
     "travel_curves",
 ]  # fmt: skip
 __version__ = "0.1.0"

@@ -253,3 +253,16 @@ def design_factor_expressions(graph: AxleGraph, convention: str):
         "steering_arm_mm": 1e3 * distance_to_line(pts["h6"], pts["h3"], pts["h4"]),
     }
     return m.vertcat(*[values[k] for k in DESIGN_FACTORS])
+
+
+def kinematic_gains_function(graph: AxleGraph):
+    """hp -> [camber gain, bump steer] at design [deg per mm of wheel travel], by AD."""
+    from .geometry import wheel_angles
+
+    hp, travel = m.msym("hp", 24), m.msym("z")
+    y = graph.travel_solver(hp, travel, 0, graph.design_guess(hp))
+    x = m.sym("x", 7)
+    camber, toe = wheel_angles(graph.corner.knuckle_points(x)["axle"])
+    angles = m.Function("angles", [x, graph.hp], [m.vertcat(camber, toe)])(y[0:7], hp)
+    gains = m.jacobian(angles, travel) * (180.0 / math.pi) * 1e-3
+    return m.Function("kinematic_gains", [hp, travel], [gains])

@@ -140,7 +140,39 @@ def cmd_sweep(args) -> int:
             f"{len(df)} configurations ({failed} failed) in {manifest['wall_time_s']:.2f} s -> "
             f"{out / ('sweep.' + args.format)}"
         )
+    if args.analyze:
+        return _analyze_dir(out, None, quiet=args.quiet)
     return 0
+
+
+def _analyze_dir(results: Path, out: Path | None, responses=None, factors=None, degree=4, quiet=False):
+    import pandas as pd
+
+    from .analysis import analyze
+    from .problem import load_problem
+    from .report import write_report
+
+    table = next((results / f for f in ("sweep.parquet", "sweep.csv") if (results / f).exists()), None)
+    if table is None:
+        raise ProblemError(f"{results}: no sweep.parquet or sweep.csv (run suspopt sweep --out {results})")
+    df = pd.read_parquet(table) if table.suffix == ".parquet" else pd.read_csv(table, keep_default_na=True)
+    problem_file = results / "problem.toml"
+    problem = load_problem(problem_file) if problem_file.exists() else None
+    analysis = analyze(df, responses=responses, factors=factors, degree=degree, problem=problem)
+    out = out or results / "analysis"
+    write_report(analysis, out, source=str(table))
+    if not quiet:
+        print(f"analysed {len(df) - analysis.n_failed} of {len(df)} configurations -> {out / 'report.html'}")
+    return 0
+
+
+def _names(text):
+    return [t.strip() for t in text.split(",") if t.strip()] if text else None
+
+
+def cmd_analyze(args) -> int:
+    return _analyze_dir(Path(args.results), Path(args.out) if args.out else None,
+                        _names(args.responses), _names(args.factors), args.degree)  # fmt: skip
 
 
 def cmd_inverse(args) -> int:
@@ -214,7 +246,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--resume", action="store_true", help="keep finished chunks in DIR, compute the rest")
     s.add_argument("--chunk-size", type=int, default=256, help="configurations per chunk")
     s.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    s.add_argument("--analyze", action="store_true", help="then run suspopt analyze on DIR")
     s.set_defaults(func=cmd_sweep)
+
+    an = sub.add_parser("analyze", help="statistics and report of a sweep's results")
+    an.add_argument("results", metavar="RESULTS_DIR")
+    an.add_argument("--responses", default=None, help="comma-separated performance names (default all)")
+    an.add_argument("--factors", default=None, help="comma-separated design factors (default the six)")
+    an.add_argument("--degree", type=int, default=4, help="polynomial degree of the thesis' models")
+    an.add_argument("--out", default=None, metavar="DIR", help="default RESULTS_DIR/analysis")
+    an.set_defaults(func=cmd_analyze)
 
     inv = sub.add_parser("inverse", help="IPOPT finds hardpoint offsets that meet target performance")
     problem_arg(inv)

@@ -9,7 +9,8 @@ task runner.
 Files in ``out``: ``sweep.parquet`` (or ``.csv``): one row per configuration with ``config_id``,
 the offsets, the design factors, the performance, ``converged`` and ``error`` (``phase`` for
 thesis512); ``curves.parquet``: rack force, slip and wheel travel over ay for every configuration,
-long format; ``manifest.json``; ``plan.json`` and ``chunks/`` (the resumable state); figures.
+long format; ``manifest.json``; ``problem.toml`` (the problem swept, for ``suspopt analyze``);
+``plan.json`` and ``chunks/`` (the resumable state); figures.
 """
 
 from __future__ import annotations
@@ -194,6 +195,11 @@ def sweep(
     result = pd.concat(parts)
     if out is not None:
         _finish(out, result, plan, fmt, n_chunks, t0, engine)
+        from .problem import problem_to_toml
+
+        (out / "problem.toml").write_text(
+            problem_to_toml(problem, f"The problem of this sweep ({problem.source})")
+        )
     return result
 
 

@@ -1,0 +1,180 @@
+"""Polynomial regression with backward elimination, as the thesis' chapter 5 did it.
+
+- Terms: every monomial of the centred factors up to a degree (thesis: 4), e.g.
+  ``(castor_deg-3.25)*(castor_trail_mm-16.51)^2``.
+- Fit: ordinary least squares (statsmodels), with estimate, standard error, t, p and the variance
+  inflation factor of each term.
+- Backward elimination: repeatedly take the term of largest p-value above 0.05 and remove it,
+  unless removing it lowers the adjusted R² (then it stays, as the thesis kept two such terms).
+- Predictive R²: K-fold cross-validation (scikit-learn) of the final terms, beside the in-sample R².
+- R² classes (thesis Table 5.2): < 0.3 very bad, 0.3-0.4 bad, 0.4-0.5 regular, 0.5-0.85 good,
+  > 0.85 suspicious.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+P_LIMIT = 0.05
+
+
+def r2_class(r2: float) -> str:
+    if not np.isfinite(r2):
+        return "n/a"
+    if r2 < 0.3:
+        return "very bad"
+    if r2 < 0.4:
+        return "bad"
+    if r2 < 0.5:
+        return "regular"
+    if r2 <= 0.85:
+        return "good"
+    return "suspicious"
+
+
+def _term_name(combo, centres) -> str:
+    parts = []
+    for name, power in sorted({c: combo.count(c) for c in combo}.items(), key=lambda kv: combo.index(kv[0])):
+        base = f"({name}{-centres[name]:+.4g})"
+        parts.append(base if power == 1 else f"{base}^{power}")
+    return "*".join(parts)
+
+
+def design_matrix(df: pd.DataFrame, factors, degree: int) -> tuple[pd.DataFrame, dict]:
+    """Monomials of the centred factors up to ``degree``; returns (matrix, centres)."""
+    centres = {f: float(df[f].mean()) for f in factors}
+    centred = {f: df[f].to_numpy(float) - centres[f] for f in factors}
+    cols = {}
+    for d in range(1, degree + 1):
+        for combo in itertools.combinations_with_replacement(factors, d):
+            name = combo[0] if d == 1 else _term_name(list(combo), centres)
+            cols[name] = (
+                np.prod([centred[c] for c in combo], axis=0) if d > 1 else df[combo[0]].to_numpy(float)
+            )
+    return pd.DataFrame(cols, index=df.index), centres
+
+
+def vif(x: pd.DataFrame) -> pd.Series:
+    """Variance inflation factor of each column, 1 / (1 - R_j²), as the diagonal of the inverse
+    correlation matrix of the columns (the two are the same quantity)."""
+    if x.shape[1] == 1:
+        return pd.Series([1.0], index=x.columns)
+    corr = np.corrcoef(x.to_numpy(float), rowvar=False)
+    try:
+        inv = np.linalg.inv(corr)
+    except np.linalg.LinAlgError:
+        return pd.Series(np.inf, index=x.columns)
+    return pd.Series(np.diag(inv), index=x.columns)
+
+
+def independent_columns(x: pd.DataFrame, tol: float = 1e-9) -> tuple[list, list]:
+    """Columns in order, each kept only if not a linear combination of those kept before it
+    (with the intercept). Returns (kept, aliased)."""
+    q = [np.ones(len(x)) / np.sqrt(len(x))]
+    kept, aliased = [], []
+    for c in x.columns:
+        v = x[c].to_numpy(float)
+        norm = np.linalg.norm(v - v.mean())
+        r = v - np.column_stack(q) @ (np.column_stack(q).T @ v)
+        r = r - np.column_stack(q) @ (np.column_stack(q).T @ r)  # second pass for accuracy
+        if norm > 0 and np.linalg.norm(r) > tol * norm:
+            q.append(r / np.linalg.norm(r))
+            kept.append(c)
+        else:
+            aliased.append(c)
+    return kept, aliased
+
+
+def cv_r2(x: pd.DataFrame, y: np.ndarray, folds: int = 5, seed: int = 0) -> float:
+    """Predictive R² of OLS on these columns by K-fold cross-validation."""
+    from sklearn.linear_model import LinearRegression
+    from sklearn.metrics import r2_score
+    from sklearn.model_selection import KFold, cross_val_predict
+
+    if len(y) < 2 * folds:
+        return float("nan")
+    pred = cross_val_predict(
+        LinearRegression(), x.to_numpy(), y, cv=KFold(folds, shuffle=True, random_state=seed)
+    )
+    return float(r2_score(y, pred))
+
+
+@dataclass
+class Fit:
+    """A fitted OLS model: the coefficient table and its summary numbers."""
+
+    response: str
+    table: pd.DataFrame  # index: term; columns: estimate, std_error, t, p, vif
+    r2: float
+    adj_r2: float
+    cv_r2: float
+    n: int
+    removed: list
+
+    @property
+    def r2_class(self) -> str:
+        return r2_class(self.r2)
+
+    def summary(self) -> dict:
+        return {
+            "response": self.response, "n": self.n, "terms": len(self.table) - 1, "r2": self.r2,
+            "adj_r2": self.adj_r2, "cv_r2": self.cv_r2, "r2_class": self.r2_class,
+        }  # fmt: skip
+
+
+def ols(x: pd.DataFrame, y, response: str = "y", removed=None, folds: int = 5) -> Fit:
+    """OLS of y on the columns of x with an intercept."""
+    import statsmodels.api as sm
+
+    y = np.asarray(y, dtype=float)
+    model = sm.OLS(y, sm.add_constant(x, has_constant="add")).fit()
+    table = pd.DataFrame(
+        {"estimate": model.params, "std_error": model.bse, "t": model.tvalues, "p": model.pvalues}
+    )
+    table.index = ["Intercept", *x.columns]
+    table["vif"] = np.nan
+    if x.shape[1]:
+        table.loc[list(x.columns), "vif"] = vif(x).to_numpy()
+    return Fit(response, table, float(model.rsquared), float(model.rsquared_adj), cv_r2(x, y, folds), len(y),
+               list(removed or []))  # fmt: skip
+
+
+def _t_values(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """t statistics of the columns of x (intercept added) in OLS of y."""
+    a = np.column_stack([np.ones(len(y)), x])
+    q, r = np.linalg.qr(a)
+    beta = np.linalg.solve(r, q.T @ y)
+    resid = y - a @ beta
+    dof = len(y) - a.shape[1]
+    sigma2 = float(resid @ resid) / dof
+    rinv = np.linalg.inv(r)
+    se = np.sqrt(sigma2 * np.sum(rinv**2, axis=1))
+    return (beta / se)[1:], dof
+
+
+def backward_elimination(x: pd.DataFrame, y, response: str = "y", p_limit: float = P_LIMIT) -> Fit:
+    """Drop terms of p > p_limit one at a time (largest first) unless that lowers adjusted R².
+
+    Terms that are linear combinations of lower ones (aliased) are left out first. Removing one
+    term lowers the adjusted R² exactly when its |t| > 1 (the partial F of one term is t²), so
+    that test needs no refit.
+    """
+    from scipy import stats
+
+    y = np.asarray(y, dtype=float)
+    cols, aliased = independent_columns(x)
+    removed = [*aliased]
+    while len(cols) > 1:
+        t, dof = _t_values(x[cols].to_numpy(float), y)
+        p = 2 * stats.t.sf(np.abs(t), dof)
+        j = int(np.argmax(p))
+        if p[j] <= p_limit or abs(t[j]) > 1.0:
+            break  # nothing insignificant left, or its removal would lower adjusted R²
+        removed.append(cols.pop(j))
+    fit = ols(x[cols], y, response, removed)
+    fit.aliased = aliased
+    return fit

@@ -1,0 +1,364 @@
+"""Writing an :class:`~suspopt.analysis.Analysis`: CSV tables, figures, report.md, report.html."""
+
+from __future__ import annotations
+
+import base64
+import html
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .plots import _save, plt
+
+
+def _fmt(df: pd.DataFrame, digits: int = 4) -> pd.DataFrame:
+    def cell(v):
+        if isinstance(v, float | np.floating):
+            if not np.isfinite(v):
+                return "" if np.isnan(v) else str(v)
+            return f"{v:.{digits}g}" if abs(v) < 1e-3 or abs(v) >= 1e5 else f"{v:.{digits}f}"
+        return str(v)
+
+    return df.map(cell)
+
+
+def md_table(df: pd.DataFrame, digits: int = 4, index: bool = True) -> str:
+    d = _fmt(df, digits)
+    if index:
+        d = d.reset_index()
+    head = "| " + " | ".join(map(str, d.columns)) + " |"
+    rule = "|" + "|".join("---" for _ in d.columns) + "|"
+    rows = ["| " + " | ".join(map(str, r)) + " |" for r in d.to_numpy()]
+    return "\n".join([head, rule, *rows])
+
+
+# ----------------------------------------------------------------------------------------------
+# figures
+
+
+def _figures(a, out: Path) -> dict:
+    ok = a._data
+    figs = {}
+    resp = a.responses[0]
+    # Pearson heatmap
+    fig, ax = plt.subplots(figsize=(8, 6.6))
+    im = ax.imshow(a.pearson.to_numpy(), vmin=-1, vmax=1, cmap="RdBu_r")
+    names = list(a.pearson.columns)
+    ax.set_xticks(range(len(names)), names, rotation=70, ha="right", fontsize=7)
+    ax.set_yticks(range(len(names)), names, fontsize=7)
+    for i in range(len(names)):
+        for j in range(len(names)):
+            ax.text(j, i, f"{a.pearson.iat[i, j]:.2f}", ha="center", va="center", fontsize=5.5)
+    fig.colorbar(im, ax=ax, shrink=0.8)
+    ax.set_title("Pearson matrix of design factors and performance (thesis Table 5.4)", fontsize=9)
+    figs["pearson"] = _save(fig, out / "pearson.png", tight=True)
+    # scatter plots: Figures 5.4, 6.1, 6.4
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, f in zip(axes, ("castor_deg", "castor_trail_mm"), strict=True):
+        if f in ok:
+            ax.scatter(ok[f], ok[resp], s=8, alpha=0.6)
+            ax.set_xlabel(f)
+            ax.set_ylabel(resp)
+            ax.grid(alpha=0.4)
+    fig.suptitle("Castor and castor trail against the first response (thesis Figures 5.4, 6.1)")
+    figs["scatter_castor"] = _save(fig, out / "scatter_castor_trail.png", tight=True)
+    if {"kingpin_offset_wc_mm", "scrub_radius_mm"} <= set(ok.columns):
+        fig, ax = plt.subplots(figsize=(5.5, 4.2))
+        ax.scatter(ok["kingpin_offset_wc_mm"], ok["scrub_radius_mm"], s=8, alpha=0.6)
+        ax.set_xlabel("kingpin_offset_wc_mm")
+        ax.set_ylabel("scrub_radius_mm (kingpin offset at ground)")
+        ax.set_title("Kingpin offsets at the wheel centre and at the ground (Figure 6.4)", fontsize=9)
+        ax.grid(alpha=0.4)
+        figs["scatter_kpo"] = _save(fig, out / "scatter_kpo.png", tight=True)
+    # castor + trail model: Figures 6.2 and 6.3
+    if {"castor_deg", "castor_trail_mm"} <= set(ok.columns):
+        t = a.castor_trail_table["estimate"]
+        pred = (
+            t["Intercept"] + t["castor_deg"] * ok["castor_deg"] + t["castor_trail_mm"] * ok["castor_trail_mm"]
+        )
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
+        axes[0].scatter(pred, ok[resp], s=8, alpha=0.6)
+        lim = [min(pred.min(), ok[resp].min()), max(pred.max(), ok[resp].max())]
+        axes[0].plot(lim, lim, "k--", lw=1)
+        axes[0].set_xlabel(f"predicted {resp} (castor, castor trail)")
+        axes[0].set_ylabel(f"simulated {resp}")
+        axes[0].grid(alpha=0.4)
+        cg, tg = np.meshgrid(
+            np.linspace(ok["castor_deg"].min(), ok["castor_deg"].max(), 40),
+            np.linspace(ok["castor_trail_mm"].min(), ok["castor_trail_mm"].max(), 40),
+        )
+        surf = t["Intercept"] + t["castor_deg"] * cg + t["castor_trail_mm"] * tg
+        cs = axes[1].contourf(cg, tg, surf, levels=15, cmap="viridis")
+        axes[1].scatter(ok["castor_deg"], ok["castor_trail_mm"], c="w", s=4, alpha=0.5)
+        fig.colorbar(cs, ax=axes[1], label=resp)
+        axes[1].set_xlabel("castor_deg")
+        axes[1].set_ylabel("castor_trail_mm")
+        fig.suptitle("Model on castor and castor trail alone (thesis Figures 6.2, 6.3)")
+        figs["castor_trail_model"] = _save(fig, out / "castor_trail_model.png", tight=True)
+    # models split by castor level: Figure 5.5
+    if a._levels is not None and len(a.castor_levels):
+        from .regression import ols
+
+        fig, ax = plt.subplots(figsize=(6, 4.4))
+        for lv in a.castor_levels["level"]:
+            part = ok[a._levels == lv]
+            fit = ols(part[a.factors], part[resp].to_numpy(float), resp)
+            e = fit.table["estimate"]
+            pr = e["Intercept"] + part[a.factors].to_numpy() @ e[a.factors].to_numpy()
+            ax.scatter(pr, part[resp], s=8, alpha=0.6, label=f"castor {part['castor_deg'].mean():.2f} deg")
+        ax.set_xlabel(f"predicted {resp} (all design factors, per level)")
+        ax.set_ylabel(f"simulated {resp}")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.4)
+        ax.set_title("Models split by castor level (thesis Figure 5.5)", fontsize=9)
+        figs["castor_levels"] = _save(fig, out / "castor_levels.png", tight=True)
+    if a.local is not None:
+        fig, axes = plt.subplots(2, 1, figsize=(11, 6.5))
+        for ax, r in zip(axes, ("max_rack_force_N", "on_centre_rate_N_per_deg"), strict=True):
+            v = a.local.loc[r]
+            ax.bar(range(len(v)), v.to_numpy(), color=["tab:red" if x < 0 else "tab:blue" for x in v])
+            ax.set_xticks(range(len(v)), [c.replace("_mm", "") for c in v.index], rotation=60, fontsize=7)
+            ax.set_ylabel(f"d {r} / d mm", fontsize=8)
+            ax.grid(alpha=0.4, axis="y")
+        fig.suptitle("Exact local sensitivities at the base design (AD through the rootfinders)")
+        figs["local"] = _save(fig, out / "local_sensitivity.png", tight=True)
+    if a.sobol is not None and len(a.sobol):
+        resps = list(dict.fromkeys(a.sobol["response"]))
+        fig, axes = plt.subplots(1, len(resps), figsize=(3.2 * len(resps), 3.8), sharey=True)
+        axes = np.atleast_1d(axes)
+        for ax, r in zip(axes, resps, strict=True):
+            d = a.sobol[a.sobol["response"] == r]
+            xs = np.arange(len(d))
+            ax.bar(xs - 0.2, d["S1"], 0.4, label="first order")
+            ax.bar(xs + 0.2, d["ST"], 0.4, label="total")
+            ax.set_xticks(xs, [f.replace("_mm", "") for f in d["factor"]], rotation=70, fontsize=7)
+            ax.set_title(r, fontsize=8)
+            ax.grid(alpha=0.4, axis="y")
+        axes[0].legend(fontsize=7)
+        fig.suptitle("Global (Sobol) sensitivity to the hardpoint offsets over the sweep's range")
+        figs["sobol"] = _save(fig, out / "sobol.png", tight=True)
+    return figs
+
+
+# ----------------------------------------------------------------------------------------------
+# text
+
+
+def _reading(a) -> dict:
+    """A few sentences of reading per section, from the numbers."""
+    p = a.pearson
+    resp = a.responses[0]
+    r = {}
+    top = p.loc[a.factors, resp].abs().sort_values(ascending=False)
+    r["pearson"] = (
+        f"Of the design factors, {top.index[0]} correlates most with {resp} (r = {p.loc[top.index[0], resp]:.3f}), "
+        f"then {top.index[1]} (r = {p.loc[top.index[1], resp]:.3f}). The determinant of the design-factor block "
+        f"is {a.det_sdf:.3g} and that of the performance block {a.det_spp:.3g}: values near zero mean the "
+        "factors (and the performance parameters) are strongly collinear, so single coefficients are hard "
+        "to interpret even where the fit is good."
+    )
+    m = a.models
+    r["models"] = (
+        f"With every monomial of the centred factors up to degree {int(m['degree'].max())} and backward "
+        f"elimination, the in-sample R² of {resp} is {m.loc[resp, 'r2']:.3f} ({m.loc[resp, 'r2_class']}) and the "
+        f"cross-validated R² {m.loc[resp, 'cv_r2']:.3f}. A large gap between the two would mean the many terms "
+        "fit noise of this particular population rather than the physics."
+    )
+    ct = a.castor_trail
+    r["castor_trail"] = (
+        f"Castor and castor trail alone explain R² = {ct.loc[resp, 'r2']:.3f} of {resp} "
+        f"(cross-validated {ct.loc[resp, 'cv_r2']:.3f}); the thesis found 0.25 for its maximum rack force."
+    )
+    if len(a.castor_levels):
+        cl = a.castor_levels
+        r["levels"] = (
+            f"Split into {len(cl)} castor levels, the linear models on all design factors reach R² "
+            f"{cl['r2'].min():.3f} to {cl['r2'].max():.3f}, with VIFs up to {cl['max_vif'].max():.3g}: within a "
+            "level the factors are nearly linear combinations of each other, as the thesis warned."
+        )
+    if a.local is not None:
+        v = a.local.loc["max_rack_force_N"].abs().sort_values(ascending=False)
+        r["local"] = (
+            f"At the base design the maximum rack force is most sensitive to {v.index[0]} "
+            f"({a.local.loc['max_rack_force_N', v.index[0]]:+.2f} N/mm), {v.index[1]} "
+            f"({a.local.loc['max_rack_force_N', v.index[1]]:+.2f} N/mm) and {v.index[2]} "
+            f"({a.local.loc['max_rack_force_N', v.index[2]]:+.2f} N/mm). These are exact derivatives through "
+            "the kinematics, not regression estimates."
+        )
+    if a.sobol is not None and len(a.sobol):
+        s = a.sobol[a.sobol["response"] == resp].sort_values("ST", ascending=False)
+        r["sobol"] = (
+            f"Over the sweep's range, {s['factor'].iloc[0]} carries a total Sobol index of {s['ST'].iloc[0]:.3f} "
+            f"for {resp} and {s['factor'].iloc[1]} {s['ST'].iloc[1]:.3f}; the sum of first-order indices is "
+            f"{s['S1'].sum():.3f}, so {'little' if s['S1'].sum() > 0.9 else 'a share'} of the variance comes from "
+            "interactions between offsets."
+        )
+    if a.extended is not None and len(a.extended):
+        e = a.extended[(a.extended["degree"] == 1) & (a.extended["response"] == resp)]
+        parts = [f"{row.population}: R² {row.r2_sdf:.3f} -> {row.r2_extended:.3f}" for row in e.itertuples()]
+        r["extended"] = (
+            "Adding steering arm, roll-centre height, camber gain and bump steer to the six steering-axis "
+            f"factors (linear models of {resp}) changes R² as follows: {'; '.join(parts)}."
+        )
+    tc = a.thesis_comparison
+    if tc:
+        diff = float((tc["thesis"].round(3) - tc["published"]).abs().to_numpy().max())
+        r["thesis"] = (
+            f"With the thesis convention the design-factor block matches the published Table 5.4 to within "
+            f"{diff:.3f}. The corrected (iso) castor trail averages {tc['trail_mean_mm'][1]:.2f} mm against the "
+            f"thesis formula's {tc['trail_mean_mm'][0]:.2f} mm; the two correlate at r = {tc['trail_agreement']:.3f} "
+            f"over these rows, and their correlations with {resp} are {tc['trail'].iloc[0, 1]:.3f} (iso) and "
+            f"{tc['trail'].iloc[0, 0]:.3f} (thesis formula)."
+        )
+    return r
+
+
+def write_report(a, out_dir, source: str = "") -> dict:
+    """Write every table (CSV), figure (PNG), report.md and a self-contained report.html."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "models").mkdir(exist_ok=True)
+    a.pearson.to_csv(out / "pearson.csv")
+    a.models.to_csv(out / "models.csv")
+    for resp, t in a.model_tables.items():
+        t.to_csv(out / "models" / f"{resp}.csv")
+    a.castor_trail.to_csv(out / "castor_trail.csv")
+    a.castor_levels.to_csv(out / "castor_levels.csv", index=False)
+    for name in ("local", "sobol", "extended"):
+        t = getattr(a, name)
+        if t is not None:
+            t.to_csv(out / f"{name}.csv", index=name == "local")
+    figs = _figures(a, out)
+    a.figures = figs
+    text = _reading(a)
+    md = [
+        "# Steering performance against suspension design factors",
+        "",
+        f"Sweep: {source}. {a.n_rows} configurations, {a.n_failed} left out because their evaluation "
+        f"failed (converged = false), {a.n_rows - a.n_failed} analysed.",
+        "",
+        "## 1. Correlations (thesis Table 5.4)",
+        "",
+        text["pearson"],
+        "",
+        md_table(a.pearson, 3),
+        "",
+        f"Determinant of the design-factor block: {a.det_sdf:.4g}; of the performance block: {a.det_spp:.4g}.",
+        "",
+        "![Pearson matrix](pearson.png)",
+        "",
+        "## 2. Regression as the thesis did it (Tables 5.2, 5.3)",
+        "",
+        text["models"],
+        "",
+        md_table(a.models.drop(columns=["n"]), 4),
+        "",
+        f"Parameter estimates of {a.responses[0]} (thesis Table 5.3; all models in models/*.csv):",
+        "",
+        md_table(a.model_tables[a.responses[0]].head(40), 4),
+        "",
+        "R² classes (thesis Table 5.2): < 0.3 very bad, 0.3-0.4 bad, 0.4-0.5 regular, 0.5-0.85 good, > 0.85 suspicious.",
+        "",
+        "## 3. Castor and castor trail alone (Figures 6.1-6.3)",
+        "",
+        text["castor_trail"],
+        "",
+        md_table(a.castor_trail, 4),
+        "",
+        md_table(a.castor_trail_table, 4),
+        "",
+        "![scatter](scatter_castor_trail.png)",
+        "",
+        "![model](castor_trail_model.png)" if "castor_trail_model" in figs else "",
+        "",
+        "## 4. Split by castor level (Figure 5.5)",
+        "",
+        text.get("levels", "No castor levels could be separated."),
+        "",
+        md_table(a.castor_levels, 4, index=False) if len(a.castor_levels) else "",
+        "",
+        "![levels](castor_levels.png)" if "castor_levels" in figs else "",
+        "",
+        "![kingpin offsets](scatter_kpo.png)" if "scatter_kpo" in figs else "",
+        "",
+    ]
+    if a.local is not None:
+        md += ["## 5. Exact local sensitivities at the base design", "", text["local"], "",
+               md_table(a.local.T, 4), "", "![local](local_sensitivity.png)", ""]  # fmt: skip
+    if a.sobol is not None and len(a.sobol):
+        md += ["## 6. Global sensitivity (Sobol indices)", "", text["sobol"], "",
+               md_table(a.sobol, 3, index=False), "", "![sobol](sobol.png)", ""]  # fmt: skip
+    if a.extended is not None and len(a.extended):
+        md += ["## 7. Extended factors and a random population", "", text["extended"], "",
+               md_table(a.extended, 4, index=False), ""]  # fmt: skip
+    if a.thesis_comparison:
+        tc = a.thesis_comparison
+        md += [
+            "## 8. Against the thesis",
+            "",
+            text["thesis"],
+            "",
+            "Published (thesis Table 5.4, design-factor block):",
+            "",
+            md_table(tc["published"], 3),
+            "",
+            "Reproduced here with the thesis convention:",
+            "",
+            md_table(tc["thesis"], 3),
+            "",
+            "The same rows with the iso convention (corrected castor trail, signed lateral offsets):",
+            "",
+            md_table(tc["iso"], 3),
+            "",
+            "Correlation of castor trail with each performance parameter, thesis formula against iso:",
+            "",
+            md_table(tc["trail"], 3),
+            "",
+        ]
+    for note in a.notes:
+        md += [f"Note: {note}", ""]
+    report_md = "\n".join(md)
+    (out / "report.md").write_text(report_md)
+    (out / "report.html").write_text(_html(report_md, out))
+    return figs
+
+
+def _html(md: str, out: Path) -> str:
+    """A self-contained HTML rendering of the report (figures inlined as base64)."""
+    body, table = [], []
+
+    def flush():
+        if table:
+            rows = [r for r in table if not re.match(r"^\|[-|]+\|$", r)]
+            cells = [[html.escape(c.strip()) for c in r.strip("|").split("|")] for r in rows]
+            h = "".join(f"<th>{c}</th>" for c in cells[0])
+            b = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in cells[1:])
+            body.append(f"<table><thead><tr>{h}</tr></thead><tbody>{b}</tbody></table>")
+            table.clear()
+
+    for line in md.splitlines():
+        if line.startswith("|"):
+            table.append(line)
+            continue
+        flush()
+        img = re.match(r"!\[(.*)\]\((.*)\)", line)
+        if img:
+            data = base64.b64encode((out / img.group(2)).read_bytes()).decode()
+            body.append(
+                f'<figure><img alt="{html.escape(img.group(1))}" src="data:image/png;base64,{data}"></figure>'
+            )
+        elif line.startswith("## "):
+            body.append(f"<h2>{html.escape(line[3:])}</h2>")
+        elif line.startswith("# "):
+            body.append(f"<h1>{html.escape(line[2:])}</h1>")
+        elif line.strip():
+            body.append(f"<p>{html.escape(line)}</p>")
+    flush()
+    style = (
+        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
+        "table{border-collapse:collapse;font-size:11px;margin:1em 0}td,th{border:1px solid #ccc;padding:2px 5px;"
+        "text-align:right}img{max-width:100%}"
+    )
+    return f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>suspopt analysis</title><style>{style}</style></head><body>{''.join(body)}</body></html>"

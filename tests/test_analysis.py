@@ -1,0 +1,100 @@
+"""Analysis of a sweep: tables that match an independent computation, failures counted, report."""
+
+import numpy as np
+import pandas as pd
+import pytest
+import statsmodels.api as sm
+
+from suspopt import evaluate
+from suspopt.analysis import analyze
+from suspopt.cli import main
+from suspopt.report import write_report
+from suspopt.sensitivity import local_sensitivities
+from suspopt.sweeps import sweep
+
+
+@pytest.fixture(scope="module")
+def small(problem):
+    good = sweep(problem, "lhs", samples=64, range_mm=10, seed=9)
+    broken = sweep(problem, "factorial", factors=["h7_dy_mm"], levels=5, range_mm=400)
+    df = pd.concat([good, broken], ignore_index=True)
+    a = analyze(df, problem=problem, degree=2, sobol_samples=32, lhs_samples=48)
+    return df, a
+
+
+def test_failed_rows_are_left_out_and_counted(small):
+    df, a = small
+    n_bad = int((~df["converged"]).sum())
+    assert n_bad > 0 and a.n_failed == n_bad and a.n_rows == len(df)
+    ok = df[df["converged"]]
+    cols = a.factors + a.responses
+    pd.testing.assert_frame_equal(a.pearson, ok[cols].astype(float).corr())
+
+
+def test_report_tables_match_independent_fits(small, tmp_path):
+    df, a = small
+    write_report(a, tmp_path, source="test")
+    pearson = pd.read_csv(tmp_path / "pearson.csv", index_col=0)
+    ok = df[df["converged"]]
+    np.testing.assert_allclose(
+        pearson.to_numpy(), ok[a.factors + a.responses].astype(float).corr().to_numpy()
+    )
+    models = pd.read_csv(tmp_path / "models.csv", index_col=0)
+    for resp in a.responses:
+        table = pd.read_csv(tmp_path / "models" / f"{resp}.csv", index_col=0)
+        terms = [t for t in table.index if t != "Intercept"]
+        # rebuild the reported terms from the raw columns and fit them with statsmodels here
+        cols = {}
+        for t in terms:
+            val = np.ones(len(ok))
+            for part in t.split("*"):
+                name, _, power = part.partition("^")
+                name = name.strip("()")
+                base = name.split("+")[0].split("-")[0] if name not in ok.columns else name
+                centre = 0.0 if name == base else ok[base].astype(float).mean()
+                val = val * (ok[base].astype(float).to_numpy() - centre) ** int(power or 1)
+            cols[t] = val
+        fit = sm.OLS(ok[resp].astype(float).to_numpy(), sm.add_constant(pd.DataFrame(cols))).fit()
+        assert models.loc[resp, "r2"] == pytest.approx(fit.rsquared, rel=1e-9), resp
+        np.testing.assert_allclose(table["estimate"].to_numpy(), fit.params.to_numpy(), rtol=1e-6, atol=1e-9)
+    md = (tmp_path / "report.md").read_text()
+    assert f"{a.n_failed} left out because their evaluation failed" in md
+    assert f"{models.loc[a.responses[0], 'r2']:.3f}" in md
+    page = (tmp_path / "report.html").read_text()
+    assert page.count("data:image/png;base64,") >= 6 and 'src="http' not in page
+
+
+def test_local_sensitivities_match_differences_of_evaluate(problem, engine):
+    base = evaluate(problem)
+    s = local_sensitivities(engine, problem, None, base.performance["ay_at_max_mps2"])
+    h = 1e-3
+    for name in ("h3_dx_mm", "h4_dz_mm", "h6_dy_mm", "h8_dx_mm"):
+        up = evaluate(problem, {name: h}).performance
+        down = evaluate(problem, {name: -h}).performance
+        for spp in s.index:
+            fd = (up[spp] - down[spp]) / (2 * h)
+            assert s.loc[spp, name] == pytest.approx(fd, rel=1e-4, abs=1e-6), (name, spp)
+
+
+def test_extended_factors_and_thesis_comparison(small):
+    _, a = small
+    assert set(a.extended["population"]) == {"sweep", "lhs_20mm"}
+    est = a.extended.dropna(subset=["r2_sdf", "r2_extended"])  # NaN: more terms than rows
+    assert len(est) >= 2 * len(a.responses)
+    assert (est["r2_extended"] >= est["r2_sdf"] - 1e-12).all()  # the models are nested
+    tc = a.thesis_comparison
+    assert set(tc) >= {"published", "thesis", "iso", "trail"}
+
+
+def test_analyze_command(tmp_path):
+    out = tmp_path / "sw"
+    assert (
+        main(["sweep", "--design", "lhs", "--samples", "40", "--out", str(out), "--quiet", "--analyze"]) == 0
+    )
+    for name in ("report.md", "report.html", "pearson.csv", "models.csv", "sobol.csv", "local.csv"):
+        assert (out / "analysis" / name).exists(), name
+    assert (
+        main(["analyze", str(out), "--out", str(tmp_path / "again"), "--responses", "max_rack_force_N"]) == 0
+    )
+    assert (tmp_path / "again" / "report.html").exists()
+    assert main(["analyze", str(tmp_path / "nothing")]) == 2
