@@ -109,9 +109,9 @@ def extended_factors(engine, problem, offsets: pd.DataFrame) -> pd.DataFrame:
     from . import maths as m
     from .axle import kinematic_gains_function
     from .geometry import DESIGN_FACTORS
-    from .sweeps import _hardpoint_rows
+    from .sweeps import hardpoint_rows
 
-    hp = _hardpoint_rows(problem, offsets)
+    hp = hardpoint_rows(problem, offsets)
     f = engine.design_factors(hp, "iso")
     gains_fn = kinematic_gains_function(engine.graph).map(len(hp), "thread", engine.threads)
     gains = m.to_numpy(gains_fn(hp.T, np.zeros((1, len(hp))))).T
@@ -224,7 +224,7 @@ def _beyond(result: Analysis, ok: pd.DataFrame, problem, sobol_samples, lhs_samp
     from .geometry import DESIGN_FACTORS
     from .performance import evaluate_batch
     from .sensitivity import global_indices, local_sensitivities
-    from .sweeps import _hardpoint_rows, sweep
+    from .sweeps import hardpoint_rows, sweep
 
     engine = engine_for(problem, compiled=True)
     base = evaluate(problem)
@@ -237,7 +237,7 @@ def _beyond(result: Analysis, ok: pd.DataFrame, problem, sobol_samples, lhs_samp
         ranges = [r for r in ranges if r[1] > r[0]]
 
         def model(offsets):
-            batch = evaluate_batch(engine, _hardpoint_rows(problem, offsets))
+            batch = evaluate_batch(engine, hardpoint_rows(problem, offsets))
             values = np.where(batch.converged[:, None], batch.performance, np.nan)
             return pd.DataFrame(values, columns=list(PERFORMANCE))[result.responses]
 
@@ -268,7 +268,7 @@ def _beyond(result: Analysis, ok: pd.DataFrame, problem, sobol_samples, lhs_samp
     result.extended = pd.DataFrame(rows)
     # the thesis comparison: the same rows in both conventions
     if offset_cols:
-        hp = _hardpoint_rows(problem, ok[offset_cols])
+        hp = hardpoint_rows(problem, ok[offset_cols])
         six = list(THESIS_TABLE_5_4.index)
         conv = {}
         for c in ("thesis", "iso"):

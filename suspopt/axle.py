@@ -182,9 +182,9 @@ class AxleGraph:
     def point(self):
         """(hp [24, m], ay [m/s²], alpha0 [deg]) -> the POINT_OUTPUTS column."""
         hp, ay, alpha0 = m.msym("hp", 24), m.msym("ay"), m.msym("alpha0")
-        return m.Function("axle_point", [hp, ay, alpha0], [self._point_expression(hp, ay, alpha0)])
+        return m.Function("axle_point", [hp, ay, alpha0], [self.point_expression(hp, ay, alpha0)])
 
-    def _point_expression(self, hp, ay, alpha0):
+    def point_expression(self, hp, ay, alpha0):
         prob = self.problem
         slip_g, slip_rf = self._slip()
         alpha = slip_rf(alpha0, ay)
@@ -216,7 +216,7 @@ class AxleGraph:
     def point_slope(self):
         """(hp, ay, alpha0) -> [rack force, d rack force / d ay, residual], by AD."""
         hp, ay, alpha0 = m.msym("hp", 24), m.msym("ay"), m.msym("alpha0")
-        out = self._point_expression(hp, ay, alpha0)  # inline, so AD differentiates only F
+        out = self.point_expression(hp, ay, alpha0)  # inline, so AD differentiates only F
         return m.Function(
             "axle_slope", [hp, ay, alpha0], [m.vertcat(out[0], m.jacobian(out[0], ay), out[-1])]
         )

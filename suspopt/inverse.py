@@ -259,7 +259,7 @@ class _Nlp:
             a = m.msym("a")
             self.a_bounds = (grid[1] / ay_max, 1.0)
             alpha0 = float(engine.slip.start(grid[1]))
-            out = graph._point_expression(hp, a * ay_max, alpha0)
+            out = graph.point_expression(hp, a * ay_max, alpha0)
             force = out[0]
             q["max_rack_force_N"], q["slip_at_max_deg"], q["ay_at_max_mps2"] = force, out[2], a * ay_max
             g.append(m.jacobian(force, a) / 1e3)  # stationarity, scaled to kN per unit of a
@@ -269,8 +269,8 @@ class _Nlp:
         win = problem.performance
         if asked & {p for p in PERFORMANCE if "rate" in p}:
             for label, (a0, a1) in (("on_centre", win.on_centre_window_mps2), ("drop", win.drop_window_mps2)):
-                f0 = graph._point_expression(hp, a0, float(engine.slip.start(a0)))
-                f1 = graph._point_expression(hp, a1, float(engine.slip.start(a1)))
+                f0 = graph.point_expression(hp, a0, float(engine.slip.start(a0)))
+                f1 = graph.point_expression(hp, a1, float(engine.slip.start(a1)))
                 df = f1[0] - f0[0]
                 q[f"{label}_rate_N_per_mps2"] = df / (a1 - a0)
                 q[f"{label}_rate_N_per_deg"] = df / (f1[2] - f0[2])

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .axle import ACCEPT_M, POINT_OUTPUTS
+
 PERFORMANCE = (
     "max_rack_force_N", "slip_at_max_deg", "ay_at_max_mps2", "on_centre_rate_N_per_deg",
     "on_centre_rate_N_per_mps2", "drop_rate_N_per_deg", "drop_rate_N_per_mps2",
@@ -42,8 +44,6 @@ class BatchResult:
 
 def _failure_text(ay, row) -> str:
     """Why the axle point ``row`` (POINT_OUTPUTS values) at ``ay`` is not a result."""
-    from .axle import ACCEPT_M, POINT_OUTPUTS
-
     out = dict(zip(POINT_OUTPUTS, row, strict=True))
     residual = out["residual"]
     if not np.isfinite(residual) or residual > 1.0:
@@ -92,8 +92,6 @@ def evaluate_batch(engine, hp: np.ndarray) -> BatchResult:
     batch = engine.points(rows, np.tile(ays, n))
     vals = batch.values.reshape(n, len(ays), -1)
     ok = batch.ok.reshape(n, len(ays))
-    from .axle import POINT_OUTPUTS
-
     idx = {name: i for i, name in enumerate(POINT_OUTPUTS)}
     for i in range(n):
         if not ok[i].all():

@@ -81,7 +81,7 @@ def local_sensitivities(engine, problem, offsets=None, ay_star: float | None = N
     hp_val = flat_m(problem.with_offsets(offsets).hardpoints_mm)
     hp, ay = m.msym("hp", 24), m.msym("ay")
     alpha0 = float(engine.slip.start(ay_star * 0.9))
-    out = graph._point_expression(hp, ay, alpha0)
+    out = graph.point_expression(hp, ay, alpha0)
     force, slip = out[0], out[2]
     f_a = m.jacobian(force, ay)
     f_aa = m.jacobian(f_a, ay)
@@ -96,8 +96,8 @@ def local_sensitivities(engine, problem, offsets=None, ay_star: float | None = N
     }
     win = problem.performance
     for label, (a0, a1) in (("on_centre", win.on_centre_window_mps2), ("drop", win.drop_window_mps2)):
-        f0 = graph._point_expression(hp, a0, float(engine.slip.start(a0)))
-        f1 = graph._point_expression(hp, a1, float(engine.slip.start(a1)))
+        f0 = graph.point_expression(hp, a0, float(engine.slip.start(a0)))
+        f1 = graph.point_expression(hp, a1, float(engine.slip.start(a1)))
         grad = m.jacobian(f1[0] - f0[0], hp)
         rows[f"{label}_rate_N_per_mps2"] = grad / (a1 - a0)
         rows[f"{label}_rate_N_per_deg"] = grad / (f1[2] - f0[2])

@@ -49,7 +49,7 @@ def _problem_fingerprint(problem) -> str:
     return hashlib.sha256(repr(parts).encode()).hexdigest()[:16]
 
 
-def _hardpoint_rows(problem, offsets: pd.DataFrame) -> np.ndarray:
+def hardpoint_rows(problem, offsets: pd.DataFrame) -> np.ndarray:
     hp = np.repeat(flat_m(problem.hardpoints_mm)[None, :], len(offsets), axis=0)
     for name in offsets.columns:
         if name != "phase":
@@ -59,7 +59,7 @@ def _hardpoint_rows(problem, offsets: pd.DataFrame) -> np.ndarray:
 
 def evaluate_chunk(engine, problem, offsets: pd.DataFrame, convention: str):
     """Rows and long-format curves of one chunk of configurations (pure: no files)."""
-    hp = _hardpoint_rows(problem, offsets)
+    hp = hardpoint_rows(problem, offsets)
     factors = engine.design_factors(hp, convention)
     batch = evaluate_batch(engine, hp)
     rows = offsets.copy()
