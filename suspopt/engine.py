@@ -115,3 +115,31 @@ class Engine:
     @property
     def factor_names(self):
         return DESIGN_FACTORS
+
+
+def spp_function(engine: Engine):
+    """The whole chain as one CasADi Function: (hp [24, m], ay guess) -> the PERFORMANCE values.
+
+    The ay of the maximum is the root of dF/day = 0 found by a Newton rootfinder around the
+    guess (a nested rootfinder: F itself contains the kinematic ones), so the function is
+    differentiable in the hardpoints by the implicit function theorem and can be mapped over
+    many configurations. A second output is |dF/day| at the returned ay [N per m/s²], to check.
+    """
+    from .performance import PERFORMANCE
+
+    graph, problem = engine.graph, engine.problem
+    hp, ay, guess = m.msym("hp", 24), m.msym("ay"), m.msym("ay0")
+    slip_start = float(engine.slip.start(problem.ay_grid_mps2[1]))
+    force = graph.point_expression(hp, ay, slip_start)[0]
+    slope = m.Function("slope", [ay, hp], [m.jacobian(force, ay) / 1e3])
+    ay_star = m.rootfinder("ay_star", slope, tol=1e-10, max_iter=50)(guess, hp)
+    at_max = graph.point_expression(hp, ay_star, slip_start)
+    values = {"max_rack_force_N": at_max[0], "slip_at_max_deg": at_max[2], "ay_at_max_mps2": ay_star}
+    win = problem.performance
+    for label, (a0, a1) in (("on_centre", win.on_centre_window_mps2), ("drop", win.drop_window_mps2)):
+        f0 = graph.point_expression(hp, a0, float(engine.slip.start(a0)))
+        f1 = graph.point_expression(hp, a1, float(engine.slip.start(a1)))
+        values[f"{label}_rate_N_per_mps2"] = (f1[0] - f0[0]) / (a1 - a0)
+        values[f"{label}_rate_N_per_deg"] = (f1[0] - f0[0]) / (f1[2] - f0[2])
+    residual = m.fabs(slope(ay_star, hp)) * 1e3
+    return m.Function("spp", [hp, guess], [m.vertcat(*[values[k] for k in PERFORMANCE]), residual])

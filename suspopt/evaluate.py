@@ -104,3 +104,14 @@ def dense_curve(problem, offsets: dict | None = None, points: int = 121) -> pd.D
         {"ay_mps2": ay, "slip_deg": batch.column("slip_deg"), "rack_force_N": batch.column("rack_force_N")}
     )
     return df[batch.ok].reset_index(drop=True)
+
+
+def performance_function(problem):
+    """The chain hardpoints -> performance as one CasADi Function ``(hp [24, m], ay guess)``.
+
+    Differentiable in the hardpoints and mappable (``.map(n, "thread", k)``); see
+    :func:`suspopt.engine.spp_function`. ``flat_m(problem.hardpoints_mm)`` is the base ``hp``.
+    """
+    from .engine import spp_function
+
+    return spp_function(engine_for(problem))
