@@ -22,30 +22,43 @@ def _save(fig, path: Path, tight: bool = False) -> Path:
     return path
 
 
+_CURVE_AXES = (
+    ("ay_mps2", "lateral acceleration ay [m/s²]", "vs_ay"),
+    ("slip_deg", "slip angle [deg]", "vs_slip"),
+)
+
+
+def _rack_force_figures(draw, out_dir, prefix, title, legend=False):
+    """One figure per x axis (ay, slip); ``draw(ax, x_column)`` puts the data on it."""
+    paths = []
+    for x, xlabel, name in _CURVE_AXES:
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        draw(ax, x)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("net rack force [N] (+ centring)")
+        ax.set_title(title, fontsize=10)
+        ax.grid(True, alpha=0.4)
+        ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
+        if legend:
+            ax.legend(fontsize=8)
+        paths.append(_save(fig, Path(out_dir) / f"{prefix}_{name}.png"))
+    return paths
+
+
 def rack_force_curves(curves, out_dir, *, labels=None, title="", marks=None, prefix="rack_force"):
     """Rack force against ay and against slip angle, one line per curve DataFrame.
 
     ``marks`` is an optional list of (ay, slip, force) maxima to mark. Returns the two paths.
     """
-    out_dir = Path(out_dir)
-    paths = []
-    for x, xlabel, name in (
-        ("ay_mps2", "lateral acceleration ay [m/s²]", "vs_ay"),
-        ("slip_deg", "slip angle [deg]", "vs_slip"),
-    ):
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+
+    def draw(ax, x):
         for i, c in enumerate(curves):
             ax.plot(c[x], c["rack_force_N"], lw=1.4, label=None if labels is None else labels[i])
         for ay, slip, force in marks or []:
             ax.plot(ay if x == "ay_mps2" else slip, force, "kx", ms=8)
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("net rack force [N] (+ centring)")
-        ax.set_title(title or "Rack force in a steady left turn")
-        ax.grid(True, alpha=0.4)
-        if labels:
-            ax.legend(fontsize=8)
-        paths.append(_save(fig, out_dir / f"{prefix}_{name}.png"))
-    return paths
+
+    title = title or "Rack force in a steady left turn"
+    return _rack_force_figures(draw, out_dir, prefix, title, legend=bool(labels))
 
 
 def travel_figure(df, out_dir, title=""):
@@ -72,26 +85,15 @@ def travel_figure(df, out_dir, title=""):
 
 def overlaid_curves(curves, out_dir, note=""):
     """Rack force vs ay and vs slip for many configurations overlaid (thesis Figure 4.9)."""
-    out_dir = Path(out_dir)
-    paths = []
-    for x, xlabel, name in (
-        ("ay_mps2", "lateral acceleration ay [m/s²]", "vs_ay"),
-        ("slip_deg", "slip angle [deg]", "vs_slip"),
-    ):
-        from matplotlib.collections import LineCollection
+    from matplotlib.collections import LineCollection
 
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    def draw(ax, x):
         xs = curves.pivot(index="config_id", columns="ay_mps2", values=x).to_numpy()
         ys = curves.pivot(index="config_id", columns="ay_mps2", values="rack_force_N").to_numpy()
-        lines = LineCollection(np.dstack([xs, ys]), lw=0.5, alpha=0.35, color="tab:blue")
-        ax.add_collection(lines)
+        ax.add_collection(LineCollection(np.dstack([xs, ys]), lw=0.5, alpha=0.35, color="tab:blue"))
         ax.autoscale()
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("net rack force [N] (+ centring)")
-        ax.set_title(f"Rack force, all configurations{note}", fontsize=10)
-        ax.grid(True, alpha=0.4)
-        paths.append(_save(fig, out_dir / f"rack_force_{name}.png"))
-    return paths
+
+    return _rack_force_figures(draw, out_dir, "rack_force", f"Rack force, all configurations{note}")
 
 
 def castor_scatter(rows, out_dir):

@@ -295,28 +295,20 @@ def write_report(a, out_dir, source: str = "") -> dict:
                md_table(a.extended, 4, index=False), ""]  # fmt: skip
     if a.thesis_comparison:
         tc = a.thesis_comparison
-        md += [
-            "## 8. Against the thesis",
-            "",
-            text["thesis"],
-            "",
-            "Published (thesis Table 5.4, design-factor block):",
-            "",
-            md_table(tc["published"], 3),
-            "",
-            "Reproduced here with the thesis convention:",
-            "",
-            md_table(tc["thesis"], 3),
-            "",
-            "The same rows with the iso convention (corrected castor trail, signed lateral offsets):",
-            "",
-            md_table(tc["iso"], 3),
-            "",
-            "Correlation of castor trail with each performance parameter, thesis formula against iso:",
-            "",
-            md_table(tc["trail"], 3),
-            "",
-        ]
+        md += ["## 8. Against the thesis", "", text["thesis"], ""]
+        for caption, key in (
+            ("Published (thesis Table 5.4, design-factor block):", "published"),
+            ("Reproduced here with the thesis convention:", "thesis"),
+            (
+                "The same rows with the iso convention (corrected castor trail, signed lateral offsets):",
+                "iso",
+            ),
+            (
+                "Correlation of castor trail with each performance parameter, thesis formula against iso:",
+                "trail",
+            ),
+        ):
+            md += [caption, "", md_table(tc[key], 3), ""]
     for note in a.notes:
         md += [f"Note: {note}", ""]
     report_md = "\n".join(md)
