@@ -25,7 +25,7 @@ CasADi is imported only by :mod:`suspopt.maths`, the wall the model code is writ
 """
 
 from .analysis import Analysis, analyze
-from .errors import ModelError, ProblemError
+from .errors import ProblemError
 from .evaluate import Result, evaluate, performance_function
 from .geometry import DESIGN_FACTORS, design_factors
 from .inverse import InverseResult, inverse, load_targets
@@ -35,7 +35,7 @@ from .sweeps import sweep
 from .travel import travel_curves
 
 __all__ = [
-    "DESIGN_FACTORS", "PERFORMANCE", "Analysis", "InverseResult", "ModelError", "Problem",
+    "DESIGN_FACTORS", "PERFORMANCE", "Analysis", "InverseResult", "Problem",
     "ProblemError", "Result", "analyze", "design_factors", "evaluate", "inverse", "load_problem",
     "load_targets", "performance_function", "sweep", "travel_curves",
 ]  # fmt: skip

@@ -19,6 +19,7 @@ hypercube at +-20 mm; and the comparison with the thesis' Table 5.4 in both conv
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -77,7 +78,7 @@ def _castor_levels(castor: pd.Series, max_levels: int = 6) -> pd.Series:
     v = np.sort(castor.to_numpy())
     gaps = np.diff(v)
     if len(v) > 10 and gaps.max() > 0:
-        big = np.nonzero(gaps > 20 * np.median(gaps[gaps > 0]))[0] if (gaps > 0).any() else []
+        big = np.nonzero(gaps > 20 * np.median(gaps[gaps > 0]))[0]
         if 1 <= len(big) < max_levels:
             edges = [-np.inf, *((v[i] + v[i + 1]) / 2 for i in big), np.inf]
             return pd.cut(castor, edges, labels=False)
@@ -87,10 +88,8 @@ def _castor_levels(castor: pd.Series, max_levels: int = 6) -> pd.Series:
 def _fit_polynomial(df, factors, response, degree):
     """The thesis' model: polynomial to ``degree`` (lowered until it is estimable), eliminated."""
     y = df[response].to_numpy(float)
-    while degree > 1:
-        x, _ = design_matrix(df, factors, degree)
-        if x.shape[1] <= len(df) // 2:
-            break
+    k = len(factors)
+    while degree > 1 and math.comb(k + degree, degree) - 1 > len(df) // 2:  # monomial count
         degree -= 1
     x, _ = design_matrix(df, factors, degree)
     return degree, backward_elimination(x, y, response)
@@ -236,10 +235,9 @@ def _beyond(result: Analysis, ok: pd.DataFrame, problem, sobol_samples, lhs_samp
         spread = [c for c, (lo, hi) in zip(offset_cols, ranges, strict=True) if hi > lo]
         ranges = [r for r in ranges if r[1] > r[0]]
 
-        def model(offsets):
+        def model(offsets):  # failed configurations are NaN and are dropped by global_indices
             batch = evaluate_batch(engine, hardpoint_rows(problem, offsets))
-            values = np.where(batch.converged[:, None], batch.performance, np.nan)
-            return pd.DataFrame(values, columns=list(PERFORMANCE))[result.responses]
+            return pd.DataFrame(batch.performance, columns=list(PERFORMANCE))[result.responses]
 
         result.sobol = global_indices(model, spread, ranges, n=sobol_samples, seed=seed)
     # extended factor set, on the sweep's population and on an LHS at +-20 mm

@@ -24,7 +24,7 @@ from functools import cached_property
 from . import maths as m
 from .geometry import roll_centre_z
 from .kinematics import Corner, angular_velocity, ground_inboard, ground_normal
-from .loadcase import G
+from .loadcase import G, axle_lateral_force_n, vertical_loads_n
 from .tyre import aligning_moment, lateral_force
 
 TOL_M = 1e-12  # Newton stopping tolerance on the residual's inf-norm [m]
@@ -46,7 +46,6 @@ class AxleGraph:
         self.problem = problem
         self.mass = v.front_axle_mass_kg
         self.re = v.loaded_radius_mm * 1e-3
-        self.h_over_w = v.cog_height_m / v.track_width_m
         self.roll_per_mps2 = math.radians(v.roll_gradient_deg_per_g) / G
         hp = m.sym("hp", 24)
         self.hp = hp
@@ -167,14 +166,11 @@ class AxleGraph:
 
     # -- the axle at one lateral acceleration --------------------------------------------------
 
-    def _slip(self):
+    @cached_property
+    def slip_solver(self):
+        """(residual, rootfinder) of the common slip angle: both tyres' Fy sum to m ay."""
         alpha, ay = m.sym("alpha"), m.sym("ay")
-        prob = self.problem
-        fz_in = self.mass * (G / 2 - ay * self.h_over_w)
-        fz_out = self.mass * (G / 2 + ay * self.h_over_w)
-        fy = lateral_force(fz_in / 1e3, alpha, prob.lateral, m) + lateral_force(
-            fz_out / 1e3, alpha, prob.lateral, m
-        )
+        fy = axle_lateral_force_n(self.problem, ay, alpha, m)
         g = m.Function("slip_g", [alpha, ay], [(fy - self.mass * ay) / (self.mass * G)])
         return g, m.rootfinder("slip", g, tol=1e-14, max_iter=MAX_ITER)
 
@@ -186,10 +182,9 @@ class AxleGraph:
 
     def point_expression(self, hp, ay, alpha0):
         prob = self.problem
-        slip_g, slip_rf = self._slip()
+        slip_g, slip_rf = self.slip_solver
         alpha = slip_rf(alpha0, ay)
-        fz_in = self.mass * (G / 2 - ay * self.h_over_w)
-        fz_out = self.mass * (G / 2 + ay * self.h_over_w)
+        fz_in, fz_out = vertical_loads_n(prob, ay)
         fy_in = lateral_force(fz_in / 1e3, alpha, prob.lateral, m)
         fy_out = lateral_force(fz_out / 1e3, alpha, prob.lateral, m)
         mz_in = aligning_moment(fz_in / 1e3, alpha, prob.aligning, m)
@@ -224,34 +219,19 @@ class AxleGraph:
 
 def design_factor_expressions(graph: AxleGraph, convention: str):
     """Design factors of the configuration ``graph.hp`` in DESIGN_FACTORS order [mm, deg]."""
-    from .geometry import (
-        DESIGN_FACTORS,
-        distance_to_line,
-        steering_axis_iso,
-        steering_axis_thesis,
-        wheel_angles,
-    )
+    from .geometry import DESIGN_FACTORS, distance_to_line, steering_axis_factors, wheel_angles
 
     c = graph.corner
     pts = c.points
-    if convention == "iso":
-        f = steering_axis_iso(pts["h3"], pts["h4"], pts["h8"], graph.re, 1.0)
-    else:
-        f = steering_axis_thesis(pts["h3"], pts["h4"], pts["h8"], graph.re)
+    values = steering_axis_factors(pts["h3"], pts["h4"], pts["h8"], graph.re, convention, 1.0)
     camber, toe = wheel_angles(c.knuckle_points(c.design_pose())["axle"])
     deg = 180.0 / math.pi
-    values = {
-        "castor_deg": deg * f["castor"],
-        "kpi_deg": deg * f["kpi"],
-        "castor_trail_mm": 1e3 * f["castor_trail"],
-        "scrub_radius_mm": 1e3 * f["scrub_radius"],
-        "kingpin_offset_wc_mm": 1e3 * f["kingpin_offset_wc"],
-        "castor_offset_wc_mm": 1e3 * f["castor_offset_wc"],
+    values.update({
         "camber_deg": deg * camber,
         "toe_deg": deg * toe,
         "roll_centre_height_mm": 1e3 * (graph.roll_centre_z - graph.ground_z),
         "steering_arm_mm": 1e3 * distance_to_line(pts["h6"], pts["h3"], pts["h4"]),
-    }
+    })  # fmt: skip
     return m.vertcat(*[values[k] for k in DESIGN_FACTORS])
 
 

@@ -12,7 +12,7 @@ import logging
 import sys
 from pathlib import Path
 
-from .errors import ModelError, ProblemError
+from .errors import ProblemError
 
 log = logging.getLogger("suspopt")
 
@@ -288,9 +288,6 @@ def main(argv=None) -> int:
     except ProblemError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except ModelError as exc:
-        print(f"failed: {exc}", file=sys.stderr)
-        return 1
 
 
 def main_exit():

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import maths as m
 from .axle import ACCEPT_M, POINT_OUTPUTS, AxleGraph, design_factor_expressions
-from .geometry import CONVENTIONS, DESIGN_FACTORS
+from .geometry import CONVENTIONS
 from .loadcase import SlipTable
 
 _RESIDUAL = POINT_OUTPUTS.index("residual")
@@ -61,6 +61,8 @@ class Engine:
             m.Function(f"factors_{c}", [self.graph.hp], [design_factor_expressions(self.graph, c)])
             for c in CONVENTIONS
         ]
+        # the symbolic ones stay available for graphs built on top (the inverse design's NLP)
+        self.factor_functions = dict(zip(CONVENTIONS, factors, strict=True))
         fns = [self.graph.point, self.graph.point_slope, *factors]
         self.compiled = False
         if compiled:
@@ -112,9 +114,21 @@ class Engine:
         """Design factors (n, len(DESIGN_FACTORS)) in mm and degrees."""
         return self._call(f"factors_{convention}", self._factors[convention], hp.T)
 
-    @property
-    def factor_names(self):
-        return DESIGN_FACTORS
+
+def rate_expressions(engine: Engine, hp) -> dict:
+    """On-centre and drop rates of configuration ``hp`` (symbolic) under their names.
+
+    Each is the change of rack force between the ends of its window, per m/s² and per degree of
+    slip; the model is evaluated at the window ends themselves.
+    """
+    graph, win = engine.graph, engine.problem.performance
+    rates = {}
+    for label, (a0, a1) in (("on_centre", win.on_centre_window_mps2), ("drop", win.drop_window_mps2)):
+        f0 = graph.point_expression(hp, a0, float(engine.slip.start(a0)))
+        f1 = graph.point_expression(hp, a1, float(engine.slip.start(a1)))
+        rates[f"{label}_rate_N_per_mps2"] = (f1[0] - f0[0]) / (a1 - a0)
+        rates[f"{label}_rate_N_per_deg"] = (f1[0] - f0[0]) / (f1[2] - f0[2])
+    return rates
 
 
 def spp_function(engine: Engine):
@@ -135,11 +149,6 @@ def spp_function(engine: Engine):
     ay_star = m.rootfinder("ay_star", slope, tol=1e-10, max_iter=50)(guess, hp)
     at_max = graph.point_expression(hp, ay_star, slip_start)
     values = {"max_rack_force_N": at_max[0], "slip_at_max_deg": at_max[2], "ay_at_max_mps2": ay_star}
-    win = problem.performance
-    for label, (a0, a1) in (("on_centre", win.on_centre_window_mps2), ("drop", win.drop_window_mps2)):
-        f0 = graph.point_expression(hp, a0, float(engine.slip.start(a0)))
-        f1 = graph.point_expression(hp, a1, float(engine.slip.start(a1)))
-        values[f"{label}_rate_N_per_mps2"] = (f1[0] - f0[0]) / (a1 - a0)
-        values[f"{label}_rate_N_per_deg"] = (f1[0] - f0[0]) / (f1[2] - f0[2])
+    values.update(rate_expressions(engine, hp))
     residual = m.fabs(slope(ay_star, hp)) * 1e3
     return m.Function("spp", [hp, guess], [m.vertcat(*[values[k] for k in PERFORMANCE]), residual])

@@ -93,6 +93,31 @@ def steering_axis_thesis(lower, upper, wc, re):
     }
 
 
+_DEG = 180.0 / math.pi
+
+
+def steering_axis_factors(lower, upper, wc, re, convention: str, inboard: float) -> dict:
+    """The six steering-axis factors under their data-dictionary names [mm, deg].
+
+    ``inboard`` is +1 for a left corner, -1 for a right one; the thesis' formulas are applied to
+    the mirrored (left) corner of a right one. Works on numbers and CasADi symbols.
+    """
+    if convention == "iso":
+        f = steering_axis_iso(lower, upper, wc, re, inboard)
+    else:
+        if inboard < 0:
+            lower, upper, wc = (m.vertcat(p[0], -p[1], p[2]) for p in (lower, upper, wc))
+        f = steering_axis_thesis(lower, upper, wc, re)
+    return {
+        "castor_deg": _DEG * f["castor"],
+        "kpi_deg": _DEG * f["kpi"],
+        "castor_trail_mm": 1e3 * f["castor_trail"],
+        "scrub_radius_mm": 1e3 * f["scrub_radius"],
+        "kingpin_offset_wc_mm": 1e3 * f["kingpin_offset_wc"],
+        "castor_offset_wc_mm": 1e3 * f["castor_offset_wc"],
+    }
+
+
 def wheel_angles(spin_axis_outboard):
     """Camber and toe [rad] from the wheel's spin axis, pointing outboard (either side)."""
     a = spin_axis_outboard
@@ -182,24 +207,12 @@ def design_factors(
     if steering_point is not None:
         h6 = np.asarray(steering_point, dtype=float) * 1e-3
         arm = 1e3 * m.to_float(distance_to_line(h6, lower, upper))
-    if convention == "iso":
-        f = steering_axis_iso(lower, upper, wc, re, inboard)
-    else:
-        if inboard < 0:  # the thesis' formulas are written for the left corner
-            lower, upper, wc = (np.array([p[0], -p[1], p[2]]) for p in (lower, upper, wc))
-        f = steering_axis_thesis(lower, upper, wc, re)
-    out = {
-        "castor_deg": math.degrees(m.to_float(f["castor"])),
-        "kpi_deg": math.degrees(m.to_float(f["kpi"])),
-        "castor_trail_mm": 1e3 * m.to_float(f["castor_trail"]),
-        "scrub_radius_mm": 1e3 * m.to_float(f["scrub_radius"]),
-        "kingpin_offset_wc_mm": 1e3 * m.to_float(f["kingpin_offset_wc"]),
-        "castor_offset_wc_mm": 1e3 * m.to_float(f["castor_offset_wc"]),
-    }
+    f = steering_axis_factors(lower, upper, wc, re, convention, inboard)
+    out = {k: m.to_float(v) for k, v in f.items()}
     axis = np.array([0.0, -inboard, 0.0]) if spin_axis is None else np.asarray(spin_axis, float)
     camber, toe = wheel_angles(axis)
-    out["camber_deg"] = math.degrees(m.to_float(camber)) + 0.0
-    out["toe_deg"] = math.degrees(m.to_float(toe)) + 0.0
+    out["camber_deg"] = _DEG * m.to_float(camber) + 0.0  # + 0.0: no "-0.0" in tables
+    out["toe_deg"] = _DEG * m.to_float(toe) + 0.0
     if arm is not None:
         out["steering_arm_mm"] = arm
     return out

@@ -62,10 +62,3 @@ def apply_offsets(hardpoints_mm: dict, offsets: dict) -> dict:
 def flat_m(hardpoints_mm: dict) -> np.ndarray:
     """The 24-vector of hardpoint coordinates in metres, h1x .. h8z."""
     return np.array([hardpoints_mm[h] for h in HARDPOINTS], dtype=float).ravel() * 1e-3
-
-
-def mirror_y(point):
-    """Mirror image of a point or vector in the vehicle's centre plane (y -> -y)."""
-    p = np.array(point, dtype=float)
-    p[..., 1] *= -1.0
-    return p

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from . import maths as m
-from .axle import design_factor_expressions
+from .engine import rate_expressions
 from .errors import ProblemError
 from .evaluate import dense_curve, engine_for, evaluate
 from .geometry import DESIGN_FACTORS
@@ -228,7 +228,6 @@ class _Nlp:
     """The NLP of one problem and targets; solved from many starts."""
 
     def __init__(self, problem, targets: Targets, convention: str, max_iter: int):
-        self.problem = problem
         self.engine = engine = engine_for(problem)
         graph = engine.graph
         self.names = list(targets.design_space)
@@ -250,7 +249,7 @@ class _Nlp:
         z = m.msym("z", len(self.names))
         hp = self.hp0 + m.DM(select) @ z
         q = {}
-        factors = m.Function("factors", [graph.hp], [design_factor_expressions(graph, convention)])(hp)
+        factors = engine.factor_functions[convention](hp)
         for i, name in enumerate(DESIGN_FACTORS):
             q[name] = factors[i]
         variables, lbx, ubx = [z], list(self.lbz), list(self.ubz)
@@ -266,14 +265,8 @@ class _Nlp:
             lbg.append(0.0), ubg.append(0.0), self.g_names.append("stationarity of the rack force")
             variables.append(a)
             lbx.append(self.a_bounds[0]), ubx.append(self.a_bounds[1])
-        win = problem.performance
         if asked & {p for p in PERFORMANCE if "rate" in p}:
-            for label, (a0, a1) in (("on_centre", win.on_centre_window_mps2), ("drop", win.drop_window_mps2)):
-                f0 = graph.point_expression(hp, a0, float(engine.slip.start(a0)))
-                f1 = graph.point_expression(hp, a1, float(engine.slip.start(a1)))
-                df = f1[0] - f0[0]
-                q[f"{label}_rate_N_per_mps2"] = df / (a1 - a0)
-                q[f"{label}_rate_N_per_deg"] = df / (f1[2] - f0[2])
+            q.update(rate_expressions(engine, hp))
         objective = 0
         for t in all_goals:
             expr = q[t.name]
@@ -302,7 +295,6 @@ class _Nlp:
         if g:
             nlp["g"] = m.vertcat(*g)
         self.solver = m.nlpsol("inverse", nlp, opts)
-        self.targets = targets
 
     def violation(self, x) -> float:
         """Largest scaled violation of the bounds and constraints at x."""

@@ -12,7 +12,6 @@ per problem; the graph refines it with Newton (and differentiates it) at any ay.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,14 +23,10 @@ G = 9.81  # [m/s²]
 
 
 def vertical_loads_n(problem, ay_mps2):
-    """Inner (left) and outer (right) vertical loads [N]."""
+    """Inner (left) and outer (right) vertical loads [N]; ay a number, array or CasADi symbol."""
     v = problem.vehicle
-    transfer = np.asarray(ay_mps2) * v.cog_height_m / v.track_width_m
+    transfer = ay_mps2 * v.cog_height_m / v.track_width_m
     return v.front_axle_mass_kg * (G / 2 - transfer), v.front_axle_mass_kg * (G / 2 + transfer)
-
-
-def roll_angle_rad(problem, ay_mps2):
-    return math.radians(problem.vehicle.roll_gradient_deg_per_g) * np.asarray(ay_mps2) / G
 
 
 def axle_lateral_force_n(problem, ay_mps2, alpha_deg, xp=np):

@@ -83,8 +83,7 @@ def evaluate_batch(engine, hp: np.ndarray) -> BatchResult:
     if prob.load_case.ay_max_mps2 > limit:
         msg = (
             f"load_case.ay_max_mps2 = {prob.load_case.ay_max_mps2:g} m/s² is beyond the axle's "
-            "grip "
-            f"limit of {limit:.6g} m/s²; no slip angle gives m·ay there"
+            f"grip limit of {limit:.6g} m/s²; no slip angle gives m·ay there"
         )
         return BatchResult(perf, curves, np.zeros(n, dtype=bool), [msg] * n)
 
@@ -93,11 +92,10 @@ def evaluate_batch(engine, hp: np.ndarray) -> BatchResult:
     vals = batch.values.reshape(n, len(ays), -1)
     ok = batch.ok.reshape(n, len(ays))
     idx = {name: i for i, name in enumerate(POINT_OUTPUTS)}
-    for i in range(n):
-        if not ok[i].all():
-            j = int(np.argmin(ok[i]))
-            converged[i] = False
-            errors[i] = _failure_text(ays[j], vals[i, j])
+    for i in np.nonzero(~ok.all(axis=1))[0]:  # the first failed point names the cause
+        j = int(np.argmin(ok[i]))
+        converged[i] = False
+        errors[i] = _failure_text(ays[j], vals[i, j])
     for col, name in enumerate(CURVE_COLUMNS[1:], start=1):
         curves[:, :, col] = vals[:, :k, idx[name]]
     force = vals[:, :, idx["rack_force_N"]]

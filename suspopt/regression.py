@@ -73,16 +73,20 @@ def vif(x: pd.DataFrame) -> pd.Series:
 
 def independent_columns(x: pd.DataFrame, tol: float = 1e-9) -> tuple[list, list]:
     """Columns in order, each kept only if not a linear combination of those kept before it
-    (with the intercept). Returns (kept, aliased)."""
-    q = [np.ones(len(x)) / np.sqrt(len(x))]
+    (with the intercept), by Gram-Schmidt. Returns (kept, aliased)."""
+    n = len(x)
+    basis = np.empty((n, x.shape[1] + 1))
+    basis[:, 0] = 1 / np.sqrt(n)
+    used = 1
     kept, aliased = [], []
     for c in x.columns:
         v = x[c].to_numpy(float)
-        norm = np.linalg.norm(v - v.mean())
-        r = v - np.column_stack(q) @ (np.column_stack(q).T @ v)
-        r = r - np.column_stack(q) @ (np.column_stack(q).T @ r)  # second pass for accuracy
-        if norm > 0 and np.linalg.norm(r) > tol * norm:
-            q.append(r / np.linalg.norm(r))
+        q = basis[:, :used]
+        r = v - q @ (q.T @ v)
+        r -= q @ (q.T @ r)  # second pass for accuracy
+        if np.linalg.norm(r) > tol * np.linalg.norm(v - v.mean()) > 0:
+            basis[:, used] = r / np.linalg.norm(r)
+            used += 1
             kept.append(c)
         else:
             aliased.append(c)
@@ -175,6 +179,4 @@ def backward_elimination(x: pd.DataFrame, y, response: str = "y", p_limit: float
         if p[j] <= p_limit or abs(t[j]) > 1.0:
             break  # nothing insignificant left, or its removal would lower adjusted R²
         removed.append(cols.pop(j))
-    fit = ols(x[cols], y, response, removed)
-    fit.aliased = aliased
-    return fit
+    return ols(x[cols], y, response, removed)

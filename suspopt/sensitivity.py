@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from . import maths as m
+from .engine import rate_expressions
 from .hardpoints import ALL_OFFSETS, flat_m
 from .performance import PERFORMANCE
 
@@ -94,13 +95,8 @@ def local_sensitivities(engine, problem, offsets=None, ay_star: float | None = N
         "ay_at_max_mps2": d_ay,
         "slip_at_max_deg": dalpha * d_ay,
     }
-    win = problem.performance
-    for label, (a0, a1) in (("on_centre", win.on_centre_window_mps2), ("drop", win.drop_window_mps2)):
-        f0 = graph.point_expression(hp, a0, float(engine.slip.start(a0)))
-        f1 = graph.point_expression(hp, a1, float(engine.slip.start(a1)))
-        grad = m.jacobian(f1[0] - f0[0], hp)
-        rows[f"{label}_rate_N_per_mps2"] = grad / (a1 - a0)
-        rows[f"{label}_rate_N_per_deg"] = grad / (f1[2] - f0[2])
+    for name, rate in rate_expressions(engine, hp).items():
+        rows[name] = m.jacobian(rate, hp)
     fn = m.Function("local_sens", [hp, ay], [m.vertcat(*[rows[k] for k in PERFORMANCE])])
     values = m.to_numpy(fn(hp_val, ay_star)) * 1e-3  # per m -> per mm
     return pd.DataFrame(values, index=list(PERFORMANCE), columns=list(ALL_OFFSETS))

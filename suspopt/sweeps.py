@@ -65,9 +65,8 @@ def evaluate_chunk(engine, problem, offsets: pd.DataFrame, convention: str):
     rows = offsets.copy()
     for j, name in enumerate(DESIGN_FACTORS):
         rows[name] = factors[:, j]
-    for j, name in enumerate(PERFORMANCE):
-        rows[name] = pd.array(np.where(batch.converged, batch.performance[:, j], np.nan), "Float64")
-        rows.loc[~batch.converged, name] = pd.NA
+    for j, name in enumerate(PERFORMANCE):  # failed rows are NaN there, so <NA> (null) here
+        rows[name] = pd.array(batch.performance[:, j], dtype="Float64")
     rows["converged"] = batch.converged
     rows["error"] = batch.errors
     n, k, _ = batch.curves.shape
@@ -167,8 +166,20 @@ def sweep(
         plan_path.write_text(json.dumps(plan, indent=2))
 
     engine = engine_for(problem, compiled=compiled)
-    if workers:
-        engine.threads = workers
+    threads_before = engine.threads
+    engine.threads = workers or threads_before  # the engine is shared: restored below
+    try:
+        result = _run_chunks(engine, problem, table, chunk_dir, chunk_size, n_chunks, convention,
+                             progress, design)  # fmt: skip
+        if out is not None:
+            _finish(out, problem, result, plan, fmt, n_chunks, t0, engine)
+    finally:
+        engine.threads = threads_before
+    return result
+
+
+def _run_chunks(engine, problem, table, chunk_dir, chunk_size, n_chunks, convention, progress, design):
+    """Evaluate every chunk not already on disk; returns the whole table in order."""
     done = {k for k in range(n_chunks) if chunk_dir and (chunk_dir / f"rows_{k:05d}.parquet").exists()}
     from tqdm import tqdm
 
@@ -192,20 +203,16 @@ def sweep(
         parts.append(rows)
         bar.update(len(chunk))
     bar.close()
-    result = pd.concat(parts)
-    if out is not None:
-        _finish(out, result, plan, fmt, n_chunks, t0, engine)
-        from .problem import problem_to_toml
-
-        (out / "problem.toml").write_text(
-            problem_to_toml(problem, f"The problem of this sweep ({problem.source})")
-        )
-    return result
+    return pd.concat(parts)
 
 
-def _finish(out: Path, result: pd.DataFrame, plan: dict, fmt: str, n_chunks: int, t0, engine):
+def _finish(out: Path, problem, result: pd.DataFrame, plan: dict, fmt: str, n_chunks: int, t0, engine):
     import pyarrow.parquet as pq
 
+    from .problem import problem_to_toml
+
+    note = f"The problem of this sweep ({problem.source})"
+    (out / "problem.toml").write_text(problem_to_toml(problem, note))
     table_path = out / f"sweep.{fmt}"
     if fmt == "parquet":
         _write_atomic(result.reset_index(), table_path)
@@ -231,7 +238,7 @@ def _finish(out: Path, result: pd.DataFrame, plan: dict, fmt: str, n_chunks: int
         "compiled": engine.compiled,
         "threads": engine.threads,
         "chunks": n_chunks,
-        "files": [table_path.name, "curves.parquet", *[f.name for f in figures]],
+        "files": [table_path.name, "curves.parquet", "problem.toml", *[f.name for f in figures]],
         "versions": _versions(),
     }
     (out / "manifest.json").write_text(json.dumps(manifest, indent=2))

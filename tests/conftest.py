@@ -1,4 +1,3 @@
-import numpy as np
 import pytest
 
 from suspopt import load_problem
@@ -36,9 +35,3 @@ def column(x):
 @pytest.fixture(scope="session")
 def col():
     return column
-
-
-def mirror(p):
-    q = np.array(p, dtype=float)
-    q[..., 1] *= -1
-    return q

@@ -13,6 +13,7 @@ import pytest
 
 import suspopt.sweeps as sweep_module
 from suspopt import evaluate
+from suspopt.analysis import THESIS_TABLE_5_4
 from suspopt.cli import main
 from suspopt.hardpoints import THESIS_FACTORS
 from suspopt.sweeps import sweep
@@ -20,15 +21,9 @@ from suspopt.sweeps import sweep
 ROOT = Path(__file__).resolve().parents[1]
 SDF = ["kpi_deg", "castor_deg", "scrub_radius_mm", "kingpin_offset_wc_mm", "castor_trail_mm",
        "castor_offset_wc_mm"]  # fmt: skip
-# Thesis Table 5.4, the block of the six suspension design factors (same order as SDF)
-TABLE_5_4 = np.array([
-    [1.000, 0.013, -0.661, -0.367, 0.002, 0.021],
-    [0.013, 1.000, -0.008, -0.005, 0.136, -0.005],
-    [-0.661, -0.008, 1.000, 0.941, 0.008, 0.468],
-    [-0.367, -0.005, 0.941, 1.000, 0.011, 0.590],
-    [0.002, 0.136, 0.008, 0.011, 1.000, 0.013],
-    [0.021, -0.005, 0.468, 0.590, 0.013, 1.000],
-])  # fmt: skip
+# the package's transcription of the thesis' Table 5.4 (design-factor block): the model has to
+# reproduce it, so a typo in the transcription fails this test too
+TABLE_5_4 = THESIS_TABLE_5_4.loc[SDF, SDF].to_numpy()
 
 
 @pytest.fixture(scope="module")
