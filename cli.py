@@ -1,8 +1,6 @@
 """Run suspopt from a checkout: ``python cli.py COMMAND ...`` is the ``suspopt`` command."""
 
-import sys
-
-from suspopt.cli import main
+from suspopt.cli import main_exit
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main_exit()

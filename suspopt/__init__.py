@@ -24,7 +24,7 @@ The pipeline, one module each:
 - :mod:`suspopt.regression`   the thesis' polynomial models, elimination, VIF, CV R²
 - :mod:`suspopt.sensitivity`  exact local (AD) and global (Sobol) sensitivities
 - :mod:`suspopt.analysis`     the statistical study of a sweep; :mod:`suspopt.report` writes it
-- :mod:`suspopt.plots`        the figures
+- :mod:`suspopt.plots`        the figures; :mod:`suspopt.figure_process` draws a sweep's in a helper
 - :mod:`suspopt.cli`          the command line
 
 CasADi is imported only by :mod:`suspopt.maths`, the wall the model code is written against.

@@ -15,7 +15,6 @@ import sys
 from pathlib import Path
 
 from .errors import ProblemError
-from .problem import output_dir
 from .units import unit_of
 
 log = logging.getLogger("suspopt")
@@ -26,6 +25,14 @@ EXIT_CODES = """exit codes:
   3    inverse design: the targets cannot be met inside the design space
   130  interrupted (Ctrl-C); a sweep keeps its finished chunks for --resume
   143  terminated (SIGTERM); the same"""
+
+
+def output_dir(path, key: str) -> Path:
+    """:func:`suspopt.problem.output_dir`, imported when a command runs: ``suspopt sweep`` starts
+    its figure process before numpy loads."""
+    from .problem import output_dir as checked
+
+    return checked(path, key)
 
 
 def _parse_offsets(items) -> dict:
@@ -257,8 +264,16 @@ def cmd_sweep(args) -> int:
     """Run a sweep. SIGINT/SIGTERM: the chunk in flight is finished, then exit 130/143 (128 + N).
 
     With ``--scheduler`` the chunks run on Dask; a chunk that fails on every attempt there is
-    exit 1 (the finished chunks are kept for ``--resume``).
+    exit 1 (the finished chunks are kept for ``--resume``). The figures are drawn by a helper
+    process started first, which imports matplotlib while this one imports and computes.
     """
+    from .figure_process import FigureProcess
+
+    with FigureProcess() as figures:
+        return _sweep_and_analyze(args, figures)
+
+
+def _sweep_and_analyze(args, figures) -> int:
     from .problem import load_problem
     from .sweeps import DeferredInterrupts, sweep
 
@@ -280,7 +295,7 @@ def cmd_sweep(args) -> int:
                 problem, args.design, factors=factors, levels=args.levels, samples=args.samples,
                 range_mm=args.range, seed=args.seed, convention=args.convention, workers=args.workers,
                 out=out, fmt=args.format, resume=args.resume, progress=not args.quiet,
-                chunk_size=args.chunk_size, scheduler=args.scheduler,
+                chunk_size=args.chunk_size, scheduler=args.scheduler, figures=figures,
             )  # fmt: skip
             failed = int((~df["converged"]).sum())
             manifest = json.loads((out / "manifest.json").read_text())
@@ -762,6 +777,7 @@ def main(argv=None) -> int:
 
 
 def main_exit():
+    """The ``suspopt`` command: :func:`main`, its exit code, and a quick exit."""
     try:
         code = main()
         sys.stdout.flush()
@@ -770,4 +786,9 @@ def main_exit():
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         code = 0
+    # Python's last garbage collection at exit walks every object pandas, CasADi and matplotlib
+    # made (0.05-0.1 s); frozen objects are skipped, and the process ends anyway
+    import gc
+
+    gc.freeze()
     sys.exit(code)

@@ -102,8 +102,9 @@ def rootfinder(name: str, residual, *, tol: float, max_iter: int):
 def compile_functions(functions, cache_dir, flags=("-O1",), flags_for=None):
     """Generate C for CasADi functions, compile each once into ``cache_dir``, load the binaries.
 
-    The binary is named by a hash of the generated code, CasADi's version and the flags, so a
-    changed model compiles anew and an unchanged one loads at once. The compilers run in
+    The binary is named by a hash of the function's serialisation (which describes it completely
+    and costs a third of generating its code), CasADi's version and the flags, so a changed model
+    compiles anew and an unchanged one loads at once. The compilers run in
     parallel; ``flags_for`` maps a function name to its own flags. Returns the loaded functions,
     or ``None`` when no C compiler is available.
     """
@@ -122,14 +123,14 @@ def compile_functions(functions, cache_dir, flags=("-O1",), flags_for=None):
     jobs, paths = [], []
     for fn in functions:
         fl = tuple((flags_for or {}).get(fn.name(), flags))
-        gen = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
-        gen.add(fn)
-        code = gen.dump()
-        key = hashlib.sha256(f"{ca.__version__} {fl} {code}".encode()).hexdigest()[:20]
+        key = hashlib.sha256(f"{ca.__version__} {fl} {fn.serialize()}".encode()).hexdigest()[:20]
         lib = cache_dir / f"{fn.name()}_{key}.so"
         paths.append(lib)
         if lib.exists():
             continue
+        gen = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
+        gen.add(fn)
+        code = gen.dump()
         tmp = Path(tempfile.mkdtemp(dir=cache_dir))
         (tmp / "f.c").write_text(code)
         cmd = [cc, *fl, "-fPIC", "-shared", "-o", str(tmp / "f.so"), str(tmp / "f.c"), "-lm"]

@@ -45,10 +45,13 @@ _CURVE_AXES = (
 )
 
 
-def _rack_force_figures(draw, out_dir, prefix, title, legend=False):
-    """One figure per x axis (ay, slip); ``draw(ax, x_column)`` puts the data on it."""
+def _rack_force_figures(draw, out_dir, prefix, title, legend=False, axes=None):
+    """One figure per x axis (ay, slip, or those in ``axes``); ``draw(ax, x_column)`` puts the data
+    on it."""
     paths = []
     for x, xlabel, name in _CURVE_AXES:
+        if axes is not None and x not in axes:
+            continue
         fig, ax = new_figure(figsize=(6.4, 4.2))
         draw(ax, x)
         ax.set_xlabel(xlabel)
@@ -78,26 +81,67 @@ def rack_force_curves(curves, out_dir, *, labels=None, title="", marks=None, pre
     return _rack_force_figures(draw, out_dir, prefix, title, legend=bool(labels))
 
 
-def overlaid_curves(curves, out_dir, note=""):
-    """Rack force vs ay and vs slip for many configurations overlaid (thesis Figure 4.9)."""
+def overlaid_curves(ay, slip, force, out_dir, note="", axes=None):
+    """Rack force vs ay and vs slip for many configurations overlaid (thesis Figure 4.9).
+
+    ``ay``, ``slip`` and ``force`` are (configurations, points) arrays [m/s², deg, N]; ``axes``
+    picks one of the two figures (``("ay_mps2",)`` or ``("slip_deg",)``).
+    """
     from matplotlib.collections import LineCollection
 
+    xs = {"ay_mps2": np.asarray(ay, float), "slip_deg": np.asarray(slip, float)}
+    ys = np.asarray(force, float)
+
     def draw(ax, x):
-        xs = curves.pivot(index="config_id", columns="ay_mps2", values=x).to_numpy()
-        ys = curves.pivot(index="config_id", columns="ay_mps2", values="rack_force_N").to_numpy()
-        ax.add_collection(LineCollection(np.dstack([xs, ys]), lw=0.5, alpha=0.35, color="tab:blue"))
+        ax.add_collection(LineCollection(np.dstack([xs[x], ys]), lw=0.5, alpha=0.35, color="tab:blue"))
         ax.autoscale()
 
-    return _rack_force_figures(draw, out_dir, "rack_force", f"Rack force, all configurations{note}")
+    title = f"Rack force, all configurations{note}"
+    return _rack_force_figures(draw, out_dir, "rack_force", title, axes=axes)
 
 
-def castor_scatter(rows, out_dir):
+def castor_scatter(castor_deg, max_rack_force_n, out_dir):
     """Castor angle against maximum rack force (thesis Figure 5.4)."""
     fig, ax = new_figure(figsize=(6.0, 4.2))
-    size = 10 if len(rows) <= 5000 else 2
-    ax.scatter(rows["castor_deg"], rows["max_rack_force_N"].astype(float), s=size, alpha=0.6)
+    size = 10 if len(castor_deg) <= 5000 else 2
+    ax.scatter(np.asarray(castor_deg, float), np.asarray(max_rack_force_n, float), s=size, alpha=0.6)
     ax.set_xlabel("castor [deg]")
     ax.set_ylabel("max rack force [N]")
     ax.set_title("Castor against maximum rack force", **TITLE)
     ax.grid(True, alpha=0.4)
     return _save(fig, Path(out_dir) / "castor_vs_max_rack_force.png")
+
+
+SWEEP_FIGURES = 3
+
+
+def sweep_figures(out_dir, ay, slip, force, castor_deg, max_rack_force_n, note="", parts=None):
+    """The figures of a sweep from plain arrays (so a helper process can draw them, see
+    :mod:`suspopt.figure_process`): the overlaid curves against ay (part 0) and against slip
+    (part 1), and castor against the maximum rack force (part 2). ``parts`` picks some of them
+    (default all, in that order). Returns their paths."""
+    drawers = (
+        lambda: overlaid_curves(ay, slip, force, out_dir, note=note, axes=("ay_mps2",))[0],
+        lambda: overlaid_curves(ay, slip, force, out_dir, note=note, axes=("slip_deg",))[0],
+        lambda: castor_scatter(castor_deg, max_rack_force_n, out_dir),
+    )
+    return [drawers[k]() for k in (range(SWEEP_FIGURES) if parts is None else parts)]
+
+
+def warm_up():
+    """Draw a small figure with a sweep figure's furniture into memory: the first figure of a
+    process also loads the fonts and fills matplotlib's text caches, about 0.1 s a helper can
+    spend before its data arrives."""
+    import io
+
+    from matplotlib.collections import LineCollection
+
+    fig, ax = new_figure(figsize=(6.4, 4.2))
+    ax.add_collection(LineCollection([[(0.0, 0.0), (1.0, 1.0)]], lw=0.5, alpha=0.35))
+    ax.scatter([0.0, 1.0], [0.0, 1.0], s=10, alpha=0.6)
+    ax.set_xlabel("lateral acceleration ay [m/s²]")
+    ax.set_ylabel("net rack force [N] (+ centring)")
+    ax.set_title("Rack force", **TITLE)
+    ax.grid(True, alpha=0.4)
+    fig.subplots_adjust(**MARGINS)
+    fig.savefig(io.BytesIO(), format="png", dpi=DPI, pil_kwargs=PNG)

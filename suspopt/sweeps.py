@@ -204,16 +204,18 @@ def _write_text_atomic(text: str, path: Path):
 
 
 def _versions() -> dict:
-    import casadi
-    import matplotlib
-    import scipy
+    from importlib.metadata import version
 
     from . import __version__
 
+    def of(name):  # a module's own version if it is loaded, else its installed one (no import)
+        module = sys.modules.get(name)
+        return module.__version__ if module is not None else version(name)
+
     return {
-        "suspopt": __version__, "python": platform.python_version(), "casadi": casadi.__version__,
-        "numpy": np.__version__, "pandas": pd.__version__, "scipy": scipy.__version__,
-        "matplotlib": matplotlib.__version__,
+        "suspopt": __version__, "python": platform.python_version(), "casadi": of("casadi"),
+        "numpy": np.__version__, "pandas": pd.__version__, "scipy": of("scipy"),
+        "matplotlib": of("matplotlib"),
     }  # fmt: skip
 
 
@@ -297,6 +299,7 @@ def sweep(
     chunk_size: int = CHUNK_SIZE,
     compiled: bool = True,
     scheduler=None,
+    figures=None,
 ) -> pd.DataFrame:
     """Evaluate a design of experiments; returns one row per configuration.
 
@@ -319,6 +322,9 @@ def sweep(
         processes on this machine for this sweep, ``"tcp://host:8786"`` uses a running scheduler,
         a ``distributed.Client`` is used as it is. Plan, chunks and tables are the same as without
         it; the manifest adds a ``distributed`` section. Without it Dask is not imported.
+    figures : suspopt.figure_process.FigureProcess, optional
+        A started helper process to draw the figures in (the CLI starts one before its own imports,
+        so that matplotlib loads while the sweep computes); by default they are drawn here.
 
     Raises
     ------
@@ -376,9 +382,8 @@ def sweep(
             cluster.close()  # local:N workers stop before the tables and figures are written
             if out is not None:
                 threads, all_compiled = extra["threads_per_chunk"], extra.pop("compiled")
-                _finish(
-                    out, problem, result, plan, fmt, n_chunks, t0, all_compiled, threads, interrupts, extra
-                )
+                _finish(out, problem, result, plan, fmt, n_chunks, t0, all_compiled, threads, interrupts,
+                        extra, figures)  # fmt: skip
             return result
 
         engine = engine_for(problem, compiled=compiled)
@@ -389,12 +394,24 @@ def sweep(
             run = _ChunkRun(engine, problem, table, chunk_dir, chunk_size, convention, _plan_hash(plan))
             result = run.all(progress, design, interrupts)
             if out is not None:
-                _finish(
-                    out, problem, result, plan, fmt, n_chunks, t0, engine.compiled, engine.threads, interrupts
-                )
+                _finish(out, problem, result, plan, fmt, n_chunks, t0, engine.compiled, engine.threads,
+                        interrupts, figures=figures)  # fmt: skip
         finally:
             engine.threads = threads_before
     return result  # leaving the context raised SweepInterrupted if a signal came after all
+
+
+class _NoBar:
+    """A progress bar nobody sees, without importing tqdm for it."""
+
+    def update(self, n: int = 1):
+        pass
+
+    def set_postfix_str(self, text: str = "", refresh: bool = True):
+        pass
+
+    def close(self):
+        pass
 
 
 class _ChunkRun:
@@ -492,12 +509,14 @@ class _ChunkRun:
 
     def start(self, progress: bool, design: str):
         """The chunks already on disk (None where missing) and a progress bar counting them."""
+        parts = [self.load(k) if self.chunk_dir else None for k in range(self.n_chunks)]
+        if not (progress and sys.stderr.isatty()):
+            return parts, _NoBar()
         from tqdm import tqdm
 
-        parts = [self.load(k) if self.chunk_dir else None for k in range(self.n_chunks)]
         bar = tqdm(
             total=len(self.table), initial=sum(len(p) for p in parts if p is not None), unit="config",
-            disable=not (progress and sys.stderr.isatty()), file=sys.stderr, desc=f"sweep {design}",
+            file=sys.stderr, desc=f"sweep {design}",
         )  # fmt: skip
         return parts, bar
 
@@ -549,7 +568,7 @@ def _run_on_cluster(run: _ChunkRun, connection, progress, design, interrupts, co
 
 
 def _finish(out: Path, problem, result, plan: dict, fmt: str, n_chunks: int, t0, compiled, threads,
-            interrupts, extra=None):  # fmt: skip
+            interrupts, extra=None, figures=None):  # fmt: skip
     """The table, curves, problem, figures and manifest of a complete sweep (manifest last)."""
     import pyarrow.parquet as pq
 
@@ -580,7 +599,7 @@ def _finish(out: Path, problem, result, plan: dict, fmt: str, n_chunks: int, t0,
     writer.close()
     os.replace(curves_tmp, out / "curves.parquet")
     interrupts.check()
-    figures = _figures(out, result)
+    drawn = _figures(out, result, figures)
     interrupts.check()
     manifest = {
         **plan,
@@ -592,7 +611,7 @@ def _finish(out: Path, problem, result, plan: dict, fmt: str, n_chunks: int, t0,
         "compiled": compiled,
         "threads": threads,
         "chunks": n_chunks,
-        "files": [table_path.name, "curves.parquet", "problem.toml", *[f.name for f in figures]],
+        "files": [table_path.name, "curves.parquet", "problem.toml", *[f.name for f in drawn]],
         "versions": _versions(),
     }
     if extra is not None:  # chunks computed on Dask: what ran where, and every retry
@@ -600,10 +619,10 @@ def _finish(out: Path, problem, result, plan: dict, fmt: str, n_chunks: int, t0,
     _write_text_atomic(json.dumps(manifest, indent=2), out / "manifest.json")
 
 
-def _figures(out: Path, result: pd.DataFrame):
+def _figures(out: Path, result: pd.DataFrame, figures=None):
+    """The sweep's figures: drawn by ``figures`` (a started :class:`~suspopt.figure_process.
+    FigureProcess`) if given, else here. Returns their paths."""
     import pyarrow.parquet as pq
-
-    from .plots import castor_scatter, overlaid_curves
 
     ok = result.index[result["converged"].to_numpy()]
     if len(ok) == 0:
@@ -619,6 +638,19 @@ def _figures(out: Path, result: pd.DataFrame):
     failed = len(result) - len(ok)
     if failed:
         notes.append(f"{failed} of {len(result)} failed, left out")
-    paths = overlaid_curves(curves, out, note=f" ({'; '.join(notes)})" if notes else "")
-    paths.append(castor_scatter(result[result["converged"]], out))
-    return paths
+    wide = {  # one row per configuration, one column per ay point
+        x: curves.pivot(index="config_id", columns="ay_mps2", values=x).to_numpy()
+        for x in ("ay_mps2", "slip_deg", "rack_force_N")
+    }
+    rows = result[result["converged"]]
+    job = {
+        "out_dir": str(out), "ay": wide["ay_mps2"], "slip": wide["slip_deg"],
+        "force": wide["rack_force_N"], "castor_deg": rows["castor_deg"].to_numpy(float),
+        "max_rack_force_n": rows["max_rack_force_N"].to_numpy(float),
+        "note": f" ({'; '.join(notes)})" if notes else "",
+    }  # fmt: skip
+    if figures is not None:
+        return figures.draw(job)
+    from .plots import sweep_figures
+
+    return sweep_figures(**job)

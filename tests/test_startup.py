@@ -67,14 +67,10 @@ def test_unknown_names_are_attribute_errors():
 
 def test_figures_do_not_use_pyplot(tmp_path):
     code = f"""
-import numpy as np, pandas as pd
-from suspopt.plots import castor_scatter, overlaid_curves
-ay = np.linspace(0, 8, 5)
-curves = pd.DataFrame({{"config_id": np.repeat([0, 1], 5), "ay_mps2": np.tile(ay, 2),
-                       "slip_deg": np.tile(ay / 2, 2), "rack_force_N": np.r_[ay * 100, ay * 120]}})
-paths = overlaid_curves(curves, {str(tmp_path)!r})
-rows = pd.DataFrame({{"castor_deg": [3.0, 3.5], "max_rack_force_N": [1800.0, 1900.0]}})
-paths.append(castor_scatter(rows, {str(tmp_path)!r}))
+import numpy as np
+from suspopt.plots import sweep_figures
+ay = np.tile(np.linspace(0, 8, 5), (2, 1))
+paths = sweep_figures({str(tmp_path)!r}, ay, ay / 2, ay * [[100], [120]], [3.0, 3.5], [1800.0, 1900.0])
 print(len(paths))
 """
     got = loaded_after(code)

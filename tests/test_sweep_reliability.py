@@ -41,13 +41,13 @@ def test_failed_configurations_are_flagged_in_the_curves(tmp_path, problem, monk
 
     captured = {}
 
-    real = plots.overlaid_curves
+    real = plots.sweep_figures
 
-    def capture(curves, out_dir, note=""):
-        captured.update(curves=curves, note=note)
-        return real(curves, out_dir, note=note)
+    def capture(**job):
+        captured.update(job)
+        return real(**job)
 
-    monkeypatch.setattr(plots, "overlaid_curves", capture)
+    monkeypatch.setattr(plots, "sweep_figures", capture)
     rows = sweep(problem, "lhs", samples=200, range_mm=300, factors="h3_dz_mm,h4_dy_mm,h8_dy_mm,h6_dx_mm",
                  out=tmp_path)  # fmt: skip
     curves = pd.read_parquet(tmp_path / "curves.parquet")
@@ -67,9 +67,11 @@ def test_failed_configurations_are_flagged_in_the_curves(tmp_path, problem, monk
     grid_max = good.groupby("config_id")["rack_force_N"].max()
     table_max = rows.loc[grid_max.index, "max_rack_force_N"].astype(float)
     assert (table_max >= grid_max - 1e-6 * grid_max.abs()).all()
-    # the figure shows converged configurations only and says how many were left out
-    assert not captured["curves"]["config_id"].isin(failed).any()
-    assert captured["curves"]["config_id"].nunique() == len(rows) - len(failed)
+    # the figures show the converged configurations only and say how many were left out
+    shown = good.pivot(index="config_id", columns="ay_mps2", values="rack_force_N").to_numpy()
+    np.testing.assert_array_equal(captured["force"], shown)
+    converged = rows[rows["converged"]]
+    np.testing.assert_array_equal(captured["castor_deg"], converged["castor_deg"].to_numpy(float))
     assert f"{len(failed)} of 200 failed, left out" in captured["note"]
 
 
@@ -125,9 +127,9 @@ def test_a_signal_while_finishing_leaves_a_resumable_sweep(tmp_path, problem, mo
     whole = sweep(problem, out=tmp_path / "whole", **SMALL)
     real = sweep_module._figures
 
-    def signalling(out, result):
+    def signalling(*args):
         os.kill(os.getpid(), signal.SIGTERM)
-        return real(out, result)
+        return real(*args)
 
     monkeypatch.setattr(sweep_module, "_figures", signalling)
     with pytest.raises(SweepInterrupted) as info:
