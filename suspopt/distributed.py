@@ -597,6 +597,10 @@ class ClusterRun:
                     self._failed(k, future)
                     future.release()
                     todo.appendleft(k)
+                elif future.status == "lost":  # it finished, then its worker died before the fetch
+                    future.release()
+                    self._again(k, "result lost before it was fetched (its worker died)")
+                    todo.appendleft(k)
                 else:  # cancelled: the scheduler forgot it (it restarted, or the connection broke)
                     raise ProblemError(
                         f"scheduler: lost the tasks at {self.label} (the scheduler went away?); the "

@@ -199,7 +199,7 @@ def test_a_killed_worker_loses_nothing(tmp_path, reference, cluster):
         else:
             assert retry["worker"] == doomed and retry["reason"] in ("worker lost", "result lost")
         assert 0 <= retry["chunk"] < 12
-        assert f"chunk {retry['chunk']}: {retry['reason']} on {doomed}" in err
+        assert f"chunk {retry['chunk']}: {retry['reason']} on {retry['worker']}" in err  # said too
     assert sum(w["chunks"] for w in info["per_worker"].values()) == 12
 
 
