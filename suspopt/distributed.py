@@ -437,28 +437,23 @@ class ClusterRun:
                                   retries=RETRIES, pure=False)  # fmt: skip
 
     def _check(self, k: int, result) -> str | None:
-        """Why a returned chunk is not chunk ``k`` of this sweep, or None."""
-        import numpy as np
-
-        from .sweeps import CURVE_KEEP
+        """Why a returned chunk is not chunk ``k`` of this sweep, or None (the check of a chunk
+        read from disk, :meth:`suspopt.sweeps._ChunkRun.mismatch`, on what the worker sent)."""
+        import pandas as pd
+        import pyarrow as pa
 
         rows, curves = result.get("rows"), result.get("curves")
-        part = self.run.part(k)
-        want = [*self.run.expected_schemas()[0]]
-        if result.get("chunk") != k or rows is None or curves is None:
+        frames = all(isinstance(x, pd.DataFrame) for x in (rows, curves))
+        if result.get("chunk") != k or not frames:
             return "not the chunk asked for"
-        if [rows.index.name, *rows.columns] != [c for c, _ in want]:
-            return "rows with other columns"
-        if not np.array_equal(rows.index.to_numpy(), part.index.to_numpy()):
-            return "other config ids"
-        if not np.array_equal(rows[list(part.columns)].to_numpy(), part.to_numpy()):
-            return "other offsets"
-        if list(curves.columns) != ["config_id", *CURVE_KEEP, "converged"]:
-            return "curves with other columns"
-        n_ay = len(self.run.problem.ay_grid_mps2)
-        if not np.array_equal(curves["config_id"].to_numpy(), np.repeat(part.index.to_numpy(), n_ay)):
-            return "curves of other config ids"
-        return None
+        rows = rows.reset_index()
+        try:  # the schemas the chunk files would get
+            schemas = [pa.Schema.from_pandas(df, preserve_index=False) for df in (rows, curves)]
+        except (pa.ArrowException, TypeError, ValueError) as exc:
+            return f"columns that cannot be stored ({type(exc).__name__}: {str(exc)[:80]})"
+        if "config_id" not in curves.columns:
+            return "its curves do not have the expected columns and types"
+        return self.run.mismatch(k, *schemas, rows, curves["config_id"].to_numpy())
 
     def _accept(self, k: int, result) -> int:
         with self._lock:
@@ -617,7 +612,8 @@ class ClusterRun:
         future.release()
         reason = self._check(k, result)
         if reason is not None:
-            raise ChunkFailed(f"chunk {k}: a worker ({result.get('worker')}) returned {reason}")
+            worker = result.get("worker")
+            raise ChunkFailed(f"chunk {k}: what a worker ({worker}) returned is not this chunk: {reason}")
         n = self._accept(k, result)
         self.client_s += time.perf_counter() - t
         return n

@@ -441,6 +441,30 @@ class _ChunkRun:
         curves = [("config_id", "int64"), *[(c, "double") for c in CURVE_KEEP], ("converged", "bool")]
         return rows, curves
 
+    def mismatch(self, k: int, rows_schema, curves_schema, rows: pd.DataFrame, curve_ids) -> str | None:
+        """Why a chunk's content is not chunk ``k`` of this plan, or None.
+
+        The one check of a chunk's columns and types (Arrow schemas), config ids, offsets and
+        curve points, whether it was read back from disk (:meth:`load`) or returned by a Dask
+        worker (:mod:`suspopt.distributed`). ``rows`` holds ``config_id`` as a column.
+        """
+        given = (rows_schema, "rows"), (curves_schema, "curves")
+        for (schema, what), want in zip(given, self.expected_schemas(), strict=True):
+            # pandas writes text as string or large_string depending on its version: one type here
+            got = [(f.name, str(f.type).removeprefix("large_")) for f in schema]
+            if got != want:
+                return f"its {what} do not have the expected columns and types"
+        part = self.part(k)
+        ids = part.index.to_numpy()
+        if len(rows) != len(part) or not np.array_equal(rows["config_id"].to_numpy(), ids):
+            return f"it does not hold config ids {ids[0]}..{ids[-1]}"
+        if not np.array_equal(rows[list(part.columns)].to_numpy(), part.to_numpy()):
+            return "its offsets differ from the plan's design"
+        n_ay = len(self.problem.ay_grid_mps2)
+        if not np.array_equal(curve_ids, np.repeat(ids, n_ay)):
+            return f"its curves do not hold {n_ay} points of each of config ids {ids[0]}..{ids[-1]}"
+        return None
+
     def load(self, k: int):
         """The rows of chunk ``k`` from disk, or None (with a warning if a file was there)."""
         rows_path, curves_path = self.paths(k)
@@ -464,11 +488,7 @@ class _ChunkRun:
             curve_ids = pq.read_table(curves_path, columns=["config_id"]).column("config_id").to_numpy()
         except Exception as exc:  # noqa: BLE001 - a damaged file may fail in many ways
             return f"unreadable ({type(exc).__name__}: {str(exc)[:80]})"
-        want_rows, want_curves = self.expected_schemas()
-        for schema, want, what in (
-            (rows_t.schema, want_rows, "rows"),
-            (curves_schema, want_curves, "curves"),
-        ):
+        for schema, what in ((rows_t.schema, "rows"), (curves_schema, "curves")):
             try:
                 meta = json.loads((schema.metadata or {}).get(META_KEY, b"null"))
             except ValueError:
@@ -478,20 +498,10 @@ class _ChunkRun:
                     return f"its {what} file carries no sweep metadata"
                 diff = sorted(key for key in self.meta(k) if meta.get(key) != self.meta(k)[key])
                 return f"its {what} file was written by another sweep or model (differs in {', '.join(diff)})"
-            # pandas writes text as string or large_string depending on its version: one type here
-            got = [(f.name, str(f.type).removeprefix("large_")) for f in schema]
-            if got != want:
-                return f"its {what} file does not have the expected columns and types"
-        part = self.part(k)
         rows = rows_t.to_pandas()
-        ids = part.index.to_numpy()
-        if len(rows) != len(part) or not np.array_equal(rows["config_id"].to_numpy(), ids):
-            return f"it does not hold config ids {ids[0]}..{ids[-1]}"
-        if not np.array_equal(rows[list(part.columns)].to_numpy(), part.to_numpy()):
-            return "its offsets differ from the plan's design"
-        n_ay = len(self.problem.ay_grid_mps2)
-        if not np.array_equal(curve_ids, np.repeat(ids, n_ay)):
-            return f"its curves file does not hold {n_ay} points of each of config ids {ids[0]}..{ids[-1]}"
+        reason = self.mismatch(k, rows_t.schema, curves_schema, rows, curve_ids)
+        if reason is not None:
+            return reason
         return rows.set_index("config_id")
 
     def compute(self, k: int) -> pd.DataFrame:

@@ -261,6 +261,54 @@ def test_a_worker_without_suspopt_is_exit_2(tmp_path, cluster, capsys):
     assert not (tmp_path / "plan.json").exists()
 
 
+def _damaged_results():
+    """(name, change of a genuine result, expected reason): what a worker might send back."""
+
+    def rows(change):
+        return lambda r: {**r, "rows": change(r["rows"].copy())}
+
+    def curves(change):
+        return lambda r: {**r, "curves": change(r["curves"].copy())}
+
+    def shift_ids(df):
+        df.index = df.index + 1
+        return df
+
+    def nudge_offset(df):
+        df.iloc[0, 0] += 1e-3
+        return df
+
+    columns = "its rows do not have the expected columns and types"
+    return [
+        ("another chunk", lambda r: {**r, "chunk": 0}, "not the chunk asked for"),
+        ("no curves", lambda r: {**r, "curves": None}, "not the chunk asked for"),
+        ("column dropped", rows(lambda df: df.drop(columns="castor_deg")), columns),
+        ("type changed", rows(lambda df: df.astype({"converged": "int64"})), columns),
+        ("ids shifted", rows(shift_ids), "does not hold config ids 4..7"),
+        ("offset changed", rows(nudge_offset), "its offsets differ from the plan's design"),
+        ("curve point lost", curves(lambda df: df.iloc[:-1]), "its curves do not hold"),
+        ("curve ids dropped", curves(lambda df: df.drop(columns="config_id")), "its curves do not have the"),
+    ]  # fmt: skip
+
+
+def test_a_returned_chunk_is_checked_as_a_chunk_read_back_from_disk(problem):
+    from suspopt.designs import make_design
+    from suspopt.distributed import ClusterRun
+    from suspopt.engine import engine_for
+    from suspopt.sweeps import _ChunkRun, _factors_for, evaluate_chunk
+
+    table = make_design("lhs", _factors_for(problem, None), range_mm=20, samples=8, seed=1)
+    table.index = pd.RangeIndex(len(table), name="config_id")
+    run = _ChunkRun(None, problem, table, None, 4, "iso", "plan")
+    cluster = ClusterRun(None, "test", run, [None, None], convention="iso", compiled=False, threads=1)
+    rows, curves = evaluate_chunk(engine_for(problem), problem, run.part(1), "iso")
+    genuine = {"chunk": 1, "rows": rows, "curves": curves}
+    assert cluster._check(1, genuine) is None
+    for name, damage, reason in _damaged_results():
+        got = cluster._check(1, damage(genuine))
+        assert got is not None and reason in got, (name, got)
+
+
 def test_a_worker_of_another_version_refuses_the_chunk(problem, monkeypatch):
     from suspopt import distributed as dist
     from suspopt.problem import problem_to_toml

@@ -306,11 +306,11 @@ def _rewrite(path: Path, change):
         ("garbage", "unreadable"),
         ("no_curves", "its curves file curves_00001.parquet is missing"),
         ("no_metadata", "carries no sweep metadata"),
-        ("column_dropped", "does not have the expected columns and types"),
-        ("type_changed", "does not have the expected columns and types"),
+        ("column_dropped", "do not have the expected columns and types"),
+        ("type_changed", "do not have the expected columns and types"),
         ("offsets_changed", "its offsets differ from the plan's design"),
         ("rows_dropped", "does not hold config ids 8..15"),
-        ("curves_short", "its curves file does not hold"),
+        ("curves_short", "its curves do not hold"),
     ],
 )
 def test_resume_recomputes_a_chunk_that_does_not_belong(
