@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from .errors import ProblemError
+from .errors import ProblemError, check_int
 from .geometry import STEERING_AXIS_FACTORS
 from .hardpoints import SUSPENSIONS, THESIS_FACTORS, offsets_of
 from .performance import PERFORMANCE
@@ -209,9 +209,8 @@ def _check_arguments(degree, problem, with_model, sobol_samples, lhs_samples):
     whole = (int, np.integer)
     if isinstance(degree, bool) or not isinstance(degree, whole) or degree not in DEGREES:
         raise ProblemError(f"degree must be in {DEGREES.start}..{DEGREES.stop - 1}, got {degree!r}")
-    for name, value in (("sobol_samples", sobol_samples), ("lhs_samples", lhs_samples)):
-        if isinstance(value, bool) or not isinstance(value, whole) or value < 0:
-            raise ProblemError(f"{name} must be a whole number >= 0 (0 skips that part), got {value!r}")
+    check_int("sobol_samples", sobol_samples, 0)  # 0 skips that part
+    check_int("lhs_samples", lhs_samples, 0)
     if with_model and problem is None:
         raise ProblemError("with_model=True runs the model and needs the sweep's problem (problem=...)")
 

@@ -14,7 +14,7 @@ import math
 import sys
 from pathlib import Path
 
-from .errors import ProblemError
+from .errors import ProblemError, check_int
 from .units import unit_of
 
 log = logging.getLogger("suspopt")
@@ -452,15 +452,14 @@ def cmd_analyze(args) -> int:
 def cmd_inverse(args) -> int:
     from .inverse import inverse, load_targets, write_outputs
     from .problem import load_problem
+    from .tolerance import check_monte_carlo
 
     if not args.targets:
         raise ProblemError("--targets: a targets file is required (see problems/targets_example.toml)")
-    if args.starts < 1:
-        raise ProblemError(f"--starts: must be >= 1, got {args.starts}")
-    if args.seed < 0:
-        raise ProblemError(f"--seed: must be a whole number >= 0, got {args.seed}")
-    if args.monte_carlo < 0 or args.monte_carlo == 1:
-        raise ProblemError(f"--monte-carlo: give 0 or at least 2 samples, got {args.monte_carlo}")
+    # the library's checks, under the options' names and before any file is read
+    check_int("--starts", args.starts, 1)
+    check_int("--seed", args.seed, 0)
+    check_monte_carlo("--monte-carlo", args.monte_carlo)
     if args.problem and (Path(args.out) / "problem.toml").resolve() == Path(args.problem).resolve():
         raise ProblemError(
             f"--out {args.out}: inverse writes its optimised problem.toml there, which is the problem "
@@ -536,12 +535,11 @@ def cmd_inverse(args) -> int:
 def cmd_tolerance(args) -> int:
     """First-order (and Monte Carlo) scatter of the design factors and SPPs under hardpoint tolerances."""
     from .problem import load_problem
-    from .tolerance import ModelFailure, load_tolerances, tolerance, write_outputs
+    from .tolerance import ModelFailure, check_monte_carlo, load_tolerances, tolerance, write_outputs
 
     if not args.tolerances:
         raise ProblemError("--tolerances: a tolerances file is required (problems/tolerances_example.toml)")
-    if args.monte_carlo < 0 or args.monte_carlo == 1:
-        raise ProblemError(f"--monte-carlo: give 0 or at least 2 samples, got {args.monte_carlo}")
+    check_monte_carlo("--monte-carlo", args.monte_carlo)
     problem = load_problem(args.problem)
     tol = load_tolerances(args.tolerances, problem.suspension)
     out = output_dir(args.out, "--out")  # every input read; the computation not yet started
@@ -569,14 +567,10 @@ def cmd_pareto(args) -> int:
     from .problem import load_problem
 
     objectives = parse_objectives(args.objectives)
-    if not 2 <= args.points <= MAX_POINTS:
-        raise ProblemError(f"--points: give 2 to {MAX_POINTS} points, got {args.points}")
-    if args.starts < 1:
-        raise ProblemError(f"--starts: must be >= 1, got {args.starts}")
-    if args.seed < 0:
-        raise ProblemError(f"--seed: must be a whole number >= 0, got {args.seed}")
-    if args.cloud < 0:
-        raise ProblemError(f"--cloud: must be >= 0, got {args.cloud}")
+    check_int("--points", args.points, 2, MAX_POINTS)
+    check_int("--starts", args.starts, 1)
+    check_int("--seed", args.seed, 0)
+    check_int("--cloud", args.cloud, 0)
     problem = load_problem(args.problem).with_offsets(_parse_offsets(args.offset))
     targets = load_targets(args.targets, require_targets=False) if args.targets else None
     out = output_dir(args.out, "--out")  # every input read; the computation not yet started

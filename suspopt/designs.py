@@ -22,7 +22,7 @@ import itertools
 import numpy as np
 import pandas as pd
 
-from .errors import ProblemError
+from .errors import ProblemError, check_int
 from .hardpoints import DEFAULT_FACTORS, THESIS_FACTORS, parse_offset_name
 
 DESIGNS = ("thesis512", "factorial", "lhs", "sobol")
@@ -47,7 +47,7 @@ def thesis512(factors=THESIS_FACTORS, range_mm: float = 10.0) -> pd.DataFrame:
 
 
 def factorial(factors, range_mm: float = 10.0, levels: int = 3) -> pd.DataFrame:
-    _check_int("levels", levels, 2)
+    check_int("levels", levels, 2)
     if levels ** len(factors) > MAX_ROWS:
         raise ProblemError(
             f"levels: {levels}^{len(factors)} = {levels ** len(factors)} configurations is more "
@@ -75,14 +75,6 @@ def sobol(factors, range_mm: float = 10.0, samples: int = 512, seed: int = 0) ->
     m = int(np.log2(samples))
     unit = engine.random_base2(m) if 2**m == samples else engine.random(samples)
     return _scaled(unit, factors, range_mm)
-
-
-def _check_int(name: str, value, low: int, high: int | None = None):
-    """``value`` must be an integer in low..high (bool is no integer here)."""
-    is_int = isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_)
-    if not is_int or value < low or (high is not None and value > high):
-        want = f"an integer >= {low}" if high is None else f"an integer in {low}..{high}"
-        raise ProblemError(f"{name}: must be {want}, got {value if is_int else repr(value)}")
 
 
 def _factor_names(factors) -> tuple:
@@ -119,9 +111,9 @@ def make_design(design: str, factors=None, *, range_mm=None, levels=3, samples=5
     number = isinstance(range_mm, int | float | np.integer | np.floating) and not isinstance(range_mm, bool)
     if not (number and np.isfinite(range_mm) and range_mm > 0):
         raise ProblemError(f"range_mm: must be a positive number of millimetres, got {range_mm!r}")
-    _check_int("levels", levels, 2)
-    _check_int("samples", samples, 1, MAX_ROWS)
-    _check_int("seed", seed, 0)  # numpy's generators take no negative seed
+    check_int("levels", levels, 2)
+    check_int("samples", samples, 1, MAX_ROWS)
+    check_int("seed", seed, 0)  # numpy's generators take no negative seed
     if design == "thesis512":
         return thesis512(factors, range_mm)
     if design == "factorial":

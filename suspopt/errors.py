@@ -5,6 +5,19 @@ A model that cannot be solved for a given geometry or load is not an exception: 
 ``converged = False`` and an ``error`` text, and the CLI exits with code 1.
 """
 
+import numbers
+
 
 class ProblemError(ValueError):
     """An input file or argument is wrong; the message names the file and the key."""
+
+
+def check_int(name: str, value, low: int, high: int | None = None) -> int:
+    """``value`` as an int if it is a whole number in low..high, else a :class:`ProblemError`
+    naming ``name`` (a keyword, or the option the CLI reads it from). NumPy integers count; bool
+    does not."""
+    is_int = isinstance(value, numbers.Integral) and not isinstance(value, bool)
+    if not is_int or value < low or (high is not None and value > high):
+        want = f"an integer >= {low}" if high is None else f"an integer in {low}..{high}"
+        raise ProblemError(f"{name}: must be {want}, got {value if is_int else repr(value)}")
+    return int(value)

@@ -54,7 +54,7 @@ import numpy as np
 
 from . import maths as m
 from .engine import engine_for
-from .errors import ProblemError
+from .errors import ProblemError, check_int
 from .evaluate import dense_curve, evaluate
 from .geometry import DESIGN_FACTORS
 from .hardpoints import ALL_OFFSETS, THESIS_FACTORS, flat_m, offset_index, parse_offset_name
@@ -850,26 +850,16 @@ def inverse(problem, targets: Targets, *, starts: int = 8, seed: int = 0, conven
     """
     targets = for_suspension(targets, problem.suspension)
     t0 = time.perf_counter()
-    if isinstance(starts, bool) or not isinstance(starts, int) or starts < 1:
-        raise ProblemError(f"starts must be a whole number >= 1, got {starts!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ProblemError(f"seed must be a whole number >= 0, got {seed!r}")
+    from .tolerance import as_tolerances, check_monte_carlo
+
+    check_int("starts", starts, 1)
+    check_int("seed", seed, 0)
     if targets.robust and tolerances is None:
         raise ProblemError(_needs_tolerances(targets))
-    if (
-        isinstance(monte_carlo, bool)
-        or not isinstance(monte_carlo, int)
-        or monte_carlo < 0
-        or monte_carlo == 1
-    ):
-        raise ProblemError(f"monte_carlo: give 0 or at least 2 samples, got {monte_carlo!r}")
+    check_monte_carlo("monte_carlo", monte_carlo)
     tol = None
     if tolerances is not None:
-        from .tolerance import MAX_MC_SAMPLES, as_tolerances
-
         tol = as_tolerances(tolerances, problem.suspension)
-        if monte_carlo > MAX_MC_SAMPLES:
-            raise ProblemError(f"monte_carlo: at most {MAX_MC_SAMPLES} samples, got {monte_carlo}")
     nlp = _Nlp(problem, targets, convention, max_iter, tolerances=tol)
     z0 = _starts(nlp, starts, seed)
     fwd0 = nlp.forward(z0)

@@ -30,7 +30,7 @@ import numpy as np
 import pandas as pd
 
 from . import maths as m
-from .errors import ProblemError
+from .errors import ProblemError, check_int
 from .hardpoints import DEFAULT_FACTORS, check_offsets_fit
 from .inverse import DEFAULT_RANGE_MM, FEAS_TOL, QUANTITIES, Targets, _did_you_mean, _Nlp, _starts
 
@@ -225,11 +225,10 @@ def pareto(
     t0 = time.perf_counter()
     if isinstance(objectives, str):
         objectives = parse_objectives(objectives, "objectives")
-    for name, v, low in (("points", points, 2), ("starts", starts, 1), ("cloud", cloud, 0)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < low:
-            raise ProblemError(f"{name}: must be a whole number >= {low}, got {v!r}")
-    if points > MAX_POINTS:
-        raise ProblemError(f"points: at most {MAX_POINTS}, got {points}")
+    check_int("points", points, 2, MAX_POINTS)
+    check_int("starts", starts, 1)
+    check_int("seed", seed, 0)
+    check_int("cloud", cloud, 0)
     front = _Front(problem, tuple(objectives), front_targets(problem, targets), convention, max_iter)
     nlp = front.nlp
     z0 = _starts(nlp, starts, seed)

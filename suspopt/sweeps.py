@@ -61,7 +61,7 @@ import pandas as pd
 
 from .designs import make_design
 from .engine import engine_for
-from .errors import ProblemError
+from .errors import ProblemError, check_int
 from .geometry import CONVENTIONS, DESIGN_FACTORS
 from .hardpoints import DEFAULT_FACTORS, check_offsets_fit, flat_m, offset_index, parse_offset_name
 from .performance import CURVE_COLUMNS, PERFORMANCE, forward_values
@@ -72,6 +72,7 @@ log = logging.getLogger("suspopt")
 CHUNK_SIZE = 256
 CURVE_KEEP = ("ay_mps2", "slip_deg", "rack_force_N", "travel_inner_mm", "travel_outer_mm")
 MAX_OVERLAID = 512
+MAX_WORKERS = 64  # threads a sweep may ask of the mapped graph (a typo guard, not a tuning)
 META_KEY = b"suspopt"  # Parquet schema metadata of a chunk file: its plan and number
 FIGURES = ("rack_force_vs_ay.png", "rack_force_vs_slip.png", "castor_vs_max_rack_force.png")
 OUTPUTS = ("manifest.json", "sweep.parquet", "sweep.csv", "curves.parquet", "problem.toml", *FIGURES)
@@ -224,13 +225,9 @@ def _check_settings(convention, fmt, chunk_size, workers):
         raise ProblemError(f"convention: {convention!r} is not one of {', '.join(CONVENTIONS)}")
     if fmt not in ("parquet", "csv"):
         raise ProblemError(f"fmt: {fmt!r} is not one of parquet, csv")
-    for name, value, low, high in (("chunk_size", chunk_size, 1, None), ("workers", workers, 1, 64)):
-        if name == "workers" and value is None:
-            continue
-        is_int = isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_)
-        if not is_int or value < low or (high is not None and value > high):
-            want = f"an integer >= {low}" if high is None else f"an integer in {low}..{high}"
-            raise ProblemError(f"{name}: must be {want}, got {value if is_int else repr(value)}")
+    check_int("chunk_size", chunk_size, 1)
+    if workers is not None:
+        check_int("workers", workers, 1, MAX_WORKERS)
 
 
 def _read_plan(plan_path: Path) -> dict:

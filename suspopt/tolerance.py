@@ -30,7 +30,7 @@ import pandas as pd
 
 from . import maths as m
 from .engine import engine_for
-from .errors import ProblemError
+from .errors import ProblemError, check_int
 from .geometry import CONVENTIONS, DESIGN_FACTORS
 from .hardpoints import SUSPENSION_POINTS, flat_m, offsets_of, parse_offset_name
 from .performance import (
@@ -73,6 +73,15 @@ def _sigma(where: str, value) -> float:
     if value < 0:
         raise ProblemError(f"{where}: a standard deviation cannot be negative, got {value:g} mm")
     return float(value)
+
+
+def check_monte_carlo(name: str, value) -> int:
+    """A Monte Carlo sample count: 0 (none) or 2..MAX_MC_SAMPLES, since one sample has no scatter;
+    ``name`` is the keyword or option it came as."""
+    n = check_int(name, value, 0, MAX_MC_SAMPLES)
+    if n == 1:
+        raise ProblemError(f"{name}: one sample has no standard deviation; give 0 or at least 2, got 1")
+    return n
 
 
 def tolerances_from_dict(doc: dict, suspension: str = "mcpherson", source: str = "<memory>") -> Tolerances:
@@ -386,14 +395,7 @@ def tolerance(problem, sigmas, *, offsets: dict | None = None, monte_carlo: int 
         Run the Monte Carlo samples on a Dask cluster (``"local:N"``, ``"tcp://host:8786"`` or a
         client), as ``suspopt.sweep(..., scheduler=...)`` does; the samples are the same.
     """
-    if (
-        isinstance(monte_carlo, bool)
-        or not isinstance(monte_carlo, int)
-        or not 0 <= monte_carlo <= MAX_MC_SAMPLES
-    ):
-        raise ProblemError(
-            f"monte_carlo: must be a whole number from 0 to {MAX_MC_SAMPLES}, got {monte_carlo!r}"
-        )
+    check_monte_carlo("monte_carlo", monte_carlo)
     tol = as_tolerances(sigmas, problem.suspension)
     offsets = dict(offsets or {})
     lin = linearise(problem, offsets, convention)
@@ -415,8 +417,6 @@ def tolerance(problem, sigmas, *, offsets: dict | None = None, monte_carlo: int 
         result.samples = rows
         result.failed_samples = int((~rows["converged"].to_numpy(bool)).sum())
         result.monte_carlo = monte_carlo_stats(rows)
-    elif monte_carlo == 1:
-        raise ProblemError("monte_carlo: one sample has no standard deviation; give 0 or at least 2")
     return result
 
 

@@ -127,5 +127,5 @@ def test_the_smallest_change_is_parallel_to_the_force_gradient(met_value, proble
 
 
 def test_starts_must_be_positive(problem):
-    with pytest.raises(ProblemError, match=r"^starts must be a whole number >= 1, got 0$"):
+    with pytest.raises(ProblemError, match=r"^starts: must be an integer >= 1, got 0$"):
         inverse(problem, targets_from_dict({"targets": {"kpi_deg": 13}}), starts=0)

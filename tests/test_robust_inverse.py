@@ -236,11 +236,12 @@ def test_scatter_requirement_needs_tolerances(problem, tmp_path, capsys, monkeyp
     monkeypatch.setattr(importlib.import_module("suspopt.inverse"), "inverse", refuse)
     assert main(["inverse", "--targets", str(path), "--out", str(tmp_path / "o")]) == 2
     assert capsys.readouterr().err == f"error: {want}\n"
-    for n in ("1", "-3"):
+    for n, why in (("1", "one sample has no standard deviation; give 0 or at least 2, got 1"),
+                   ("-3", "must be an integer in 0..1000000, got -3")):  # fmt: skip
         code = main(["inverse", "--targets", str(path), "--tolerances", str(TOLERANCES), "--monte-carlo", n,
                      "--out", str(tmp_path / "o")])  # fmt: skip
         assert code == 2
-        assert capsys.readouterr().err == f"error: --monte-carlo: give 0 or at least 2 samples, got {n}\n"
+        assert capsys.readouterr().err == f"error: --monte-carlo: {why}\n"
     bad = tmp_path / "tol.toml"
     bad.write_text("[tolerances]\nh9 = 1\n")
     assert (
@@ -250,10 +251,14 @@ def test_scatter_requirement_needs_tolerances(problem, tmp_path, capsys, monkeyp
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("n", [1, -1, True, 2.5])
-def test_monte_carlo_count_in_python(problem, n):
+@pytest.mark.parametrize(
+    "n,why",
+    [(1, "one sample has no standard deviation"), (-1, "must be an integer in 0..1000000, got -1"),
+     (True, "must be an integer in 0..1000000, got True"), (2.5, "got 2.5"), (10**6 + 1, "got 1000001")],
+)  # fmt: skip
+def test_monte_carlo_count_in_python(problem, n, why):
     t = targets_from_dict({"targets": {"kpi_deg": {"min": 12, "sigmas": 3}}})
-    with pytest.raises(ProblemError, match=r"^monte_carlo: give 0 or at least 2 samples"):
+    with pytest.raises(ProblemError, match=rf"^monte_carlo: .*{why}"):
         inverse(problem, t, tolerances=TOL, monte_carlo=n)
 
 
