@@ -99,16 +99,16 @@ def worker_info() -> dict:
     import platform
     import shutil
 
-    import casadi
     import numpy
     import pandas
 
     from . import __version__
+    from . import maths as m
     from .version import MODEL_VERSION
 
     return {
         "suspopt": __version__, "model_version": MODEL_VERSION, "python": platform.python_version(),
-        "casadi": casadi.__version__, "numpy": numpy.__version__, "pandas": pandas.__version__,
+        "casadi": m.version(), "numpy": numpy.__version__, "pandas": pandas.__version__,
         "host": socket.gethostname(), "c_compiler": shutil.which(os.environ.get("CC", "gcc")) is not None,
     }  # fmt: skip
 

@@ -80,6 +80,11 @@ def to_numpy(x) -> np.ndarray:
     return np.array(ca.DM(x).full(), dtype=float)
 
 
+def version() -> str:
+    """The version of the CasADi this process runs."""
+    return ca.__version__
+
+
 def to_float(x) -> float:
     return float(ca.DM(x))
 
