@@ -269,11 +269,23 @@ def cmd_sweep(args) -> int:
     """
     from .figure_process import FigureProcess
 
-    with FigureProcess() as figures:
-        return _sweep_and_analyze(args, figures)
+    with FigureProcess() as figures:  # stopped before an analysis, which draws its own figures
+        code = _sweep(args, figures)
+    if code != 0 or not args.analyze:
+        return code
+    out = _sweep_out(args)
+    try:
+        return _analyze_dir(out, None, quiet=args.quiet)
+    except KeyboardInterrupt:
+        print(f"interrupted during the analysis; the sweep in {out} is complete", file=sys.stderr)
+        return 130
 
 
-def _sweep_and_analyze(args, figures) -> int:
+def _sweep_out(args) -> Path:
+    return Path(args.out or f"results/{args.design}")
+
+
+def _sweep(args, figures) -> int:
     from .problem import load_problem
     from .sweeps import DeferredInterrupts, sweep
 
@@ -282,7 +294,7 @@ def _sweep_and_analyze(args, figures) -> int:
                "range_mm": "--range", "seed": "--seed", "convention": "--convention", "workers": "--workers",
                "out": "--out", "fmt": "--format", "chunk_size": "--chunk-size",
                "scheduler": "--scheduler"}  # fmt: skip
-    out = Path(args.out or f"results/{args.design}")
+    out = _sweep_out(args)
     if args.scheduler and not args.verbose:  # Dask's own log is chatty; suspopt says what matters
         import os
 
@@ -330,12 +342,6 @@ def _sweep_and_analyze(args, figures) -> int:
             raise
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    if args.analyze:
-        try:
-            return _analyze_dir(out, None, quiet=args.quiet)
-        except KeyboardInterrupt:
-            print(f"interrupted during the analysis; the sweep in {out} is complete", file=sys.stderr)
-            return 130
     return 0
 
 

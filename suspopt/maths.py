@@ -104,14 +104,19 @@ def rootfinder(name: str, residual, *, tol: float, max_iter: int):
     return ca.rootfinder(name, "fast_newton", residual, opts)
 
 
+CODEGEN_OPTIONS = {"with_header": False}
+CODEGEN_FORMAT = 2  # raise it when the way a binary is made changes in a way the key cannot see
+
+
 def compile_functions(functions, cache_dir, flags=("-O1",), flags_for=None):
     """Generate C for CasADi functions, compile each once into ``cache_dir``, load the binaries.
 
-    The binary is named by a hash of the function's serialisation (which describes it completely
-    and costs a third of generating its code), CasADi's version and the flags, so a changed model
-    compiles anew and an unchanged one loads at once. The compilers run in
-    parallel; ``flags_for`` maps a function name to its own flags. Returns the loaded functions,
-    or ``None`` when no C compiler is available.
+    The binary is named by a hash of everything that makes it: the function's serialisation
+    (which describes it completely and costs a third of generating its code), CasADi's version,
+    the code generator's options, the compiler, its flags and CODEGEN_FORMAT; so a changed model
+    compiles anew and an unchanged one loads at once. The compilers run in parallel;
+    ``flags_for`` maps a function name to its own flags. Returns the loaded functions, or
+    ``None`` when no C compiler is available.
     """
     import hashlib
     import os
@@ -128,12 +133,13 @@ def compile_functions(functions, cache_dir, flags=("-O1",), flags_for=None):
     jobs, paths = [], []
     for fn in functions:
         fl = tuple((flags_for or {}).get(fn.name(), flags))
-        key = hashlib.sha256(f"{ca.__version__} {fl} {fn.serialize()}".encode()).hexdigest()[:20]
+        made_by = f"{CODEGEN_FORMAT} {ca.__version__} {CODEGEN_OPTIONS} {shutil.which(cc)} {fl}"
+        key = hashlib.sha256(f"{made_by} {fn.serialize()}".encode()).hexdigest()[:20]
         lib = cache_dir / f"{fn.name()}_{key}.so"
         paths.append(lib)
         if lib.exists():
             continue
-        gen = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
+        gen = ca.CodeGenerator(f"{fn.name()}.c", CODEGEN_OPTIONS)
         gen.add(fn)
         code = gen.dump()
         tmp = Path(tempfile.mkdtemp(dir=cache_dir))

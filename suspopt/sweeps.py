@@ -205,13 +205,19 @@ def _write_text_atomic(text: str, path: Path):
 
 
 def _versions() -> dict:
-    from importlib.metadata import version
+    import importlib
+    from importlib.metadata import PackageNotFoundError, version
 
     from . import __version__
 
     def of(name):  # a module's own version if it is loaded, else its installed one (no import)
         module = sys.modules.get(name)
-        return module.__version__ if module is not None else version(name)
+        if module is None:
+            try:
+                return version(name)
+            except PackageNotFoundError:  # installed without metadata: ask the module itself
+                module = importlib.import_module(name)
+        return module.__version__
 
     return {
         "suspopt": __version__, "python": platform.python_version(), "casadi": of("casadi"),
@@ -606,7 +612,7 @@ def _finish(out: Path, problem, result, plan: dict, fmt: str, n_chunks: int, t0,
     writer.close()
     os.replace(curves_tmp, out / "curves.parquet")
     interrupts.check()
-    drawn = _figures(out, result, figures)
+    drawn = _figures(out, result, figures, interrupts)
     interrupts.check()
     manifest = {
         **plan,
@@ -626,9 +632,10 @@ def _finish(out: Path, problem, result, plan: dict, fmt: str, n_chunks: int, t0,
     _write_text_atomic(json.dumps(manifest, indent=2), out / "manifest.json")
 
 
-def _figures(out: Path, result: pd.DataFrame, figures=None):
+def _figures(out: Path, result: pd.DataFrame, figures=None, interrupts=None):
     """The sweep's figures: drawn by ``figures`` (a started :class:`~suspopt.figure_process.
-    FigureProcess`) if given, else here. Returns their paths."""
+    FigureProcess`) if given, else here. Returns their paths; none if a signal came while the
+    helper drew (the caller's ``interrupts.check()`` then ends the sweep)."""
     import pyarrow.parquet as pq
 
     ok = result.index[result["converged"].to_numpy()]
@@ -657,7 +664,8 @@ def _figures(out: Path, result: pd.DataFrame, figures=None):
         "note": f" ({'; '.join(notes)})" if notes else "",
     }  # fmt: skip
     if figures is not None:
-        return figures.draw(job)
+        signalled = None if interrupts is None else (lambda: interrupts.signum is not None)
+        return figures.draw(job, cancel=signalled) or []
     from .plots import sweep_figures
 
     return sweep_figures(**job)
