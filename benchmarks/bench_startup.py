@@ -1,7 +1,8 @@
 """Start-up benchmarks: what a user waits for before any model work happens.
 
 Each measurement is a fresh Python process, timed from outside, median over ``--repeats`` runs of
-its wall time and of its CPU time (which other load on the machine disturbs less):
+its wall time and of its CPU time (which other load on the machine disturbs less). The commands
+take turns, so that the ratios to the bare imports hold on a machine whose load changes:
 
 - ``bare``: ``import casadi, numpy, pandas, pyarrow`` -- the floor no suspopt start can beat;
 - ``import suspopt``: the package alone (target: within 10 % of bare);
@@ -41,9 +42,17 @@ def wall(cmd, env) -> tuple[float, float]:
     return time.perf_counter() - t, _cpu() - c
 
 
-def median_of(cmd, env, repeats) -> tuple[float, float]:
-    runs = [wall(cmd, env) for _ in range(repeats)]
-    return statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs)
+def medians(cmds: dict, env, repeats) -> dict:
+    """Median wall and CPU time per command, the commands taken in turn (round robin), so that a
+    change of load on a shared machine falls on all of them alike and their ratios hold."""
+    runs = {label: [] for label in cmds}
+    for _ in range(repeats):
+        for label, cmd in cmds.items():
+            runs[label].append(wall(cmd, env))
+    return {
+        label: (statistics.median(r[0] for r in rs), statistics.median(r[1] for r in rs))
+        for label, rs in runs.items()
+    }
 
 
 def main():
@@ -56,15 +65,19 @@ def main():
     sweep = [sys.executable, str(ROOT / "cli.py"), "sweep", "--out", str(work / "t512"), "--quiet"]
     wall(sweep, env)  # compiles the graph into the cache once
     py = [sys.executable, "-c"]
-    rows = [
-        ("bare imports (casadi, numpy, pandas, pyarrow)", median_of([*py, BARE], env, opts.repeats)),
-        ("import suspopt", median_of([*py, "import suspopt"], env, opts.repeats)),
-        ("import suspopt + every public name", median_of([*py, NAMES], env, opts.repeats)),
-        ("suspopt sweep thesis512 (warm cache)", median_of(sweep, env, opts.repeats)),
-    ]
-    bare = rows[0][1][0]
+    rows = medians(
+        {
+            "bare imports (casadi, numpy, pandas, pyarrow)": [*py, BARE],
+            "import suspopt": [*py, "import suspopt"],
+            "import suspopt + every public name": [*py, NAMES],
+            "suspopt sweep thesis512 (warm cache)": sweep,
+        },
+        env,
+        opts.repeats,
+    )
+    bare = rows["bare imports (casadi, numpy, pandas, pyarrow)"][0]
     print(f"medians over {opts.repeats} fresh processes (CPU: user + system of all threads)")
-    for label, (t, cpu) in rows:
+    for label, (t, cpu) in rows.items():
         print(f"  {label:<46s} {t:6.3f} s  {t / bare:5.2f} x bare   CPU {cpu:6.3f} s")
     shutil.rmtree(work, ignore_errors=True)
 
