@@ -163,8 +163,9 @@ def serve(parent: int):
     On Linux the job's figures are split between this process and a fork of it (the caches warm
     in both), since the sweep waits idle meanwhile.
     """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # where there are no sessions (Windows)
     _die_with(parent)
+    # after _die_with: a SIGINT seen ignored (in /proc) means the death signal is set too
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # where there are no sessions (Windows)
     replies = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
     os.dup2(sys.stderr.fileno(), sys.stdout.fileno())  # whatever else is written goes to stderr
     sys.stdout = sys.stderr

@@ -135,7 +135,7 @@ def test_the_helper_dies_with_a_killed_sweep():
     parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     helper = int(parent.stdout.readline())
     deadline = time.monotonic() + 30
-    while not _ignores_sigint(helper) and time.monotonic() < deadline:  # past its start-up
+    while not _ignores_sigint(helper) and time.monotonic() < deadline:  # its death signal is set
         time.sleep(0.01)
     os.kill(helper, signal.SIGSTOP)  # so that it cannot end by itself when its stdin closes
     parent.kill()  # SIGKILL: no Python code of the parent runs
