@@ -18,6 +18,7 @@ The pipeline, one module each:
 - :mod:`suspopt.travel`       bump, rack and roll sweeps as Lotus prints them
 - :mod:`suspopt.designs`      designs of experiments over hardpoint offsets
 - :mod:`suspopt.sweeps`       chunked, resumable forward sweeps to disk (:mod:`suspopt.version`)
+- :mod:`suspopt.targets`      targets files: values, ranges, scatter limits, design space
 - :mod:`suspopt.inverse`      inverse design with IPOPT on the same graph
 - :mod:`suspopt.tolerance`    hardpoint scatter -> scatter of the factors and SPPs (first order, MC)
 - :mod:`suspopt.pareto`       Pareto fronts between two SPPs or design factors
@@ -48,7 +49,7 @@ _EXPORTS = {
     "ProblemError": "errors",
     "Result": "evaluate", "evaluate": "evaluate", "performance_function": "evaluate",
     "DESIGN_FACTORS": "geometry", "design_factors": "geometry",
-    "InverseResult": "inverse", "inverse": "inverse", "load_targets": "inverse",
+    "InverseResult": "inverse", "inverse": "inverse", "load_targets": "targets",
     "PERFORMANCE": "performance",
     "Problem": "problem", "load_problem": "problem",
     "sweep": "sweeps",
@@ -121,12 +122,13 @@ if _TYPE_CHECKING:  # for type checkers and IDEs: the names as eager imports
     from .evaluate import Result, evaluate, performance_function
     from .geometry import DESIGN_FACTORS, design_factors
     from .hardpoints import flat_m
-    from .inverse import InverseResult, inverse, load_targets
+    from .inverse import InverseResult, inverse
     from .pareto import ParetoResult, pareto
     from .performance import PERFORMANCE
     from .problem import Problem, load_problem
     from .report import write_report
     from .sweeps import sweep
+    from .targets import load_targets
     from .tir import read_tir
     from .tolerance import ToleranceResult, load_tolerances, tolerance
     from .travel import roll_sweep, steering_sweep, travel_curves

@@ -456,8 +456,9 @@ def cmd_analyze(args) -> int:
 
 
 def cmd_inverse(args) -> int:
-    from .inverse import inverse, load_targets, write_outputs
+    from .inverse import inverse, write_outputs
     from .problem import load_problem
+    from .targets import load_targets
     from .tolerance import check_monte_carlo
 
     if not args.targets:
@@ -568,9 +569,9 @@ def cmd_tolerance(args) -> int:
 
 def cmd_pareto(args) -> int:
     """Pareto front between two quantities by epsilon-constraint IPOPT solves: pareto.csv, pareto.png."""
-    from .inverse import load_targets
     from .pareto import MAX_POINTS, ModelFailure, pareto, parse_objectives, write_outputs
     from .problem import load_problem
+    from .targets import load_targets
 
     objectives = parse_objectives(args.objectives)
     check_int("--points", args.points, 2, MAX_POINTS)

@@ -32,7 +32,8 @@ import pandas as pd
 from . import maths as m
 from .errors import ProblemError, check_int
 from .hardpoints import DEFAULT_FACTORS, check_offsets_fit
-from .inverse import DEFAULT_RANGE_MM, FEAS_TOL, QUANTITIES, Targets, _did_you_mean, _Nlp, _starts
+from .inverse import FEAS_TOL, _Nlp, _starts
+from .targets import DEFAULT_RANGE_MM, QUANTITIES, Targets, _did_you_mean
 
 SENSES = ("min", "max")
 EPS_MARGIN = 1e-9  # scaled: the epsilon constraint is imposed this much inside its level
