@@ -86,14 +86,13 @@ class AxleGraph:
 
     # -- kinematics ---------------------------------------------------------------------------
 
-    def _ground_residual(self, x, roll):
+    def ground_residual(self, x, roll, rc_z=None):
+        """Distance of the contact point from the ground rolled by ``roll`` about the body point
+        (y 0, z ``rc_z``), default the design roll centre [m]."""
+        rc_z = self.roll_centre_z if rc_z is None else rc_z
         n = ground_normal(roll)
         p = self.corner.contact_point(x, n)
-        return (
-            -m.sin(roll) * p[1]
-            + m.cos(roll) * (p[2] - self.roll_centre_z)
-            - (self.ground_z - self.roll_centre_z)
-        )
+        return -m.sin(roll) * p[1] + m.cos(roll) * (p[2] - rc_z) - (self.ground_z - rc_z)
 
     @cached_property
     def kinematics(self):
@@ -157,7 +156,7 @@ class AxleGraph:
         """(hp, roll, y0) -> (x, L): the pose whose contact point lies on the rolled ground."""
         y, roll = m.sym("y", STATE_SIZE), m.sym("roll")
         x = state_pose(y)
-        res = m.vertcat(self.corner.residual(x, state_strut_length(y), 0), self._ground_residual(x, roll))
+        res = m.vertcat(self.corner.residual(x, state_strut_length(y), 0), self.ground_residual(x, roll))
         g = m.Function("roll_g", [y, roll, self.hp], [res])
         return m.rootfinder("roll", g, tol=TOL_M, max_iter=MAX_ITER)
 
@@ -199,7 +198,7 @@ class AxleGraph:
         outer = c.outer_track_rod(x)
         rod = m.unit(outer - c.inner_track_rod(0))
         q_moment = m_axis * rod[1] / m.dot(rod, m.cross(axis, outer - lower))
-        residual = m.norm_inf(m.vertcat(m.substitute(closure, s, 0), self._ground_residual(x, roll)))
+        residual = m.norm_inf(m.vertcat(m.substitute(closure, s, 0), self.ground_residual(x, roll)))
         travel = c.wheel_centre(x)[2] - c.design_wheel_centre[2]
         values = {"q_work_N": q_work, "q_moment_N": q_moment, "steer_rate_rad_per_m": omega[2],
                   "travel_m": travel, "residual": residual}  # fmt: skip

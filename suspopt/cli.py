@@ -302,9 +302,8 @@ def _sweep(args, figures) -> int:
     try:
         with DeferredInterrupts():  # no signal may land inside a CasADi call
             problem = load_problem(args.problem).with_offsets(_parse_offsets(args.offset))
-            factors = [f.strip() for f in args.factors.split(",") if f.strip()] if args.factors else None
             df = sweep(
-                problem, args.design, factors=factors, levels=args.levels, samples=args.samples,
+                problem, args.design, factors=args.factors, levels=args.levels, samples=args.samples,
                 range_mm=args.range, seed=args.seed, convention=args.convention, workers=args.workers,
                 out=out, fmt=args.format, resume=args.resume, progress=not args.quiet,
                 chunk_size=args.chunk_size, scheduler=args.scheduler, figures=figures,

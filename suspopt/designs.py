@@ -77,11 +77,13 @@ def sobol(factors, range_mm: float = 10.0, samples: int = 512, seed: int = 0) ->
     return _scaled(unit, factors, range_mm)
 
 
-def _factor_names(factors) -> tuple:
+def factor_names(factors, default=THESIS_FACTORS) -> tuple:
+    """The offset names of ``factors`` (a sequence, or a comma-separated string), checked and
+    stripped; ``default`` when there are none (None, empty, or only commas and blanks)."""
     if isinstance(factors, str):
         factors = [f for f in factors.split(",") if f.strip()]
     if factors is None or len(factors) == 0:
-        factors = THESIS_FACTORS
+        factors = default
     factors = tuple(f.strip() if isinstance(f, str) else f for f in factors)
     for f in factors:
         if not isinstance(f, str):
@@ -105,7 +107,7 @@ def make_design(design: str, factors=None, *, range_mm=None, levels=3, samples=5
     """
     if design not in DESIGNS:
         raise ProblemError(f"design: {design!r} is not one of {', '.join(DESIGNS)}")
-    factors = _factor_names(factors)
+    factors = factor_names(factors)
     if range_mm is None:
         range_mm = 10.0
     number = isinstance(range_mm, int | float | np.integer | np.floating) and not isinstance(range_mm, bool)

@@ -33,13 +33,9 @@ from dataclasses import dataclass
 from . import maths as m
 from .geometry import foot_on_line
 from .hardpoints import DOUBLE_WISHBONE_POINTS as POINTS
-from .kinematics import POSE_SIZE, RigidCorner, pose_quaternion
+from .kinematics import POSE_SIZE, RigidCorner, _length_residual, pose_quaternion
 
 UPRIGHT_POINTS = ("lower_ball_joint", "upper_ball_joint", "outer_track_rod", "wheel_centre", "spindle")
-
-
-def _length_residual(d, length):
-    return (m.dot(d, d) - length**2) / (2 * length)
 
 
 def _rotate(v, axis, cos, sin):

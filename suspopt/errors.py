@@ -12,6 +12,11 @@ class ProblemError(ValueError):
     """An input file or argument is wrong; the message names the file and the key."""
 
 
+class ModelFailure(RuntimeError):
+    """The forward model fails at the design to analyse, or no start gave a usable optimum (the
+    CLI exits with 1)."""
+
+
 def check_int(name: str, value, low: int, high: int | None = None) -> int:
     """``value`` as an int if it is a whole number in low..high, else a :class:`ProblemError`
     naming ``name`` (a keyword, or the option the CLI reads it from). NumPy integers count; bool

@@ -17,8 +17,9 @@ from .performance import CURVE_COLUMNS, PERFORMANCE, evaluate_batch, spp_functio
 __all__ = ["Result", "dense_curve", "engine_for", "evaluate", "performance_function"]
 
 
-def _clean(value: float):
-    return None if not math.isfinite(value) else float(value)
+def finite_or_none(value) -> float | None:
+    """``value`` as a float, or None where it is missing or not finite (for JSON and result dicts)."""
+    return None if value is None or not math.isfinite(value) else float(value)
 
 
 @dataclass
@@ -74,8 +75,8 @@ def evaluate(problem, offsets: dict | None = None, convention: str = "iso") -> R
     curve = pd.DataFrame(batch.curves[0], columns=list(CURVE_COLUMNS))
     curve["converged"] = batch.point_ok[0]
     return Result(
-        design_factors={k: _clean(v) for k, v in zip(DESIGN_FACTORS, factors, strict=True)},
-        performance={k: _clean(v) for k, v in zip(PERFORMANCE, batch.performance[0], strict=True)},
+        design_factors={k: finite_or_none(v) for k, v in zip(DESIGN_FACTORS, factors, strict=True)},
+        performance={k: finite_or_none(v) for k, v in zip(PERFORMANCE, batch.performance[0], strict=True)},
         curve=curve,
         converged=bool(batch.converged[0]),
         error=batch.errors[0],

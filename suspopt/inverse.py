@@ -54,7 +54,7 @@ import numpy as np
 from . import maths as m
 from .engine import engine_for
 from .errors import ProblemError, check_int
-from .evaluate import dense_curve, evaluate
+from .evaluate import dense_curve, evaluate, finite_or_none
 from .geometry import DESIGN_FACTORS
 from .hardpoints import flat_m, offset_index
 from .performance import PERFORMANCE, forward_values, max_condition_values, rate_expressions
@@ -140,10 +140,6 @@ def _json_clean(doc):
     if isinstance(doc, float) and not math.isfinite(doc):
         return None
     return doc
-
-
-def _clean(value) -> float | None:
-    return float(value) if math.isfinite(value) else None
 
 
 class _Nlp:
@@ -377,7 +373,7 @@ class _Nlp:
         rows, batch = forward_values(self.engine, hp, self.convention)
         out = []
         for i in range(len(zs)):
-            values = {k: _clean(v) for k, v in zip(QUANTITIES, rows[i], strict=True)}
+            values = {k: finite_or_none(v) for k, v in zip(QUANTITIES, rows[i], strict=True)}
             ok = bool(batch.converged[i])
             sigma = self.forward_sigmas(hp[i], rows[i]) if ok and self.robust else None
             objective, violation = self.score(values, sigma) if ok else (math.inf, math.inf)
@@ -545,10 +541,6 @@ def _candidate(nlp: _Nlp, source: str, z, fwd: dict, x=None, opt=None, opt_sigma
             "norm_mm": nlp.norm_mm(z), "opt_sigma": opt_sigma or {}}  # fmt: skip
 
 
-def _finite_or_none(v):
-    return v if v is not None and math.isfinite(v) else None
-
-
 def inverse(problem, targets: Targets, *, starts: int = 8, seed: int = 0, convention: str = "iso",
             max_iter: int = 200, tolerances=None, monte_carlo: int = DEFAULT_MONTE_CARLO,
             monte_carlo_seed: int | None = None) -> InverseResult:  # fmt: skip
@@ -610,16 +602,16 @@ def inverse(problem, targets: Targets, *, starts: int = 8, seed: int = 0, conven
         return {"ipopt_status": r["ipopt_status"], "iterations": r["iterations"],
              "ipopt_objective": r["ipopt_objective"],
              "maximum": "at ay_max" if r["at_end"] else "interior", "time_s": r["time_s"],
-             "objective": _finite_or_none(r["forward"]["objective"]),
-             "violation": _finite_or_none(r["forward"]["violation"]),
+             "objective": finite_or_none(r["forward"]["objective"]),
+             "violation": finite_or_none(r["forward"]["violation"]),
              "accepted": not r["reason"], "reason": r["reason"] or None,
-             "offsets_mm": {k: _finite_or_none(v) for k, v in nlp.offsets(r["x"]).items()}}  # fmt: skip
+             "offsets_mm": {k: finite_or_none(v) for k, v in nlp.offsets(r["x"]).items()}}  # fmt: skip
 
     base_done = base_inside and not nlp.value_goals and _feasible(pool[0])
     for i, (z, f) in enumerate(zip(z0, fwd0, strict=True)):
         head = {"start": i, "start_offsets_mm": nlp.offsets(z),
-                "start_objective": _finite_or_none(f["objective"]),
-                "start_violation": _finite_or_none(f["violation"])}  # fmt: skip
+                "start_objective": finite_or_none(f["objective"]),
+                "start_violation": finite_or_none(f["violation"])}  # fmt: skip
         if base_done:
             # only ranges and constraints, and the base meets them: no change is smaller
             records.append({**head, "ipopt_status": "not run", "iterations": 0, "accepted": False,

@@ -30,10 +30,10 @@ import numpy as np
 import pandas as pd
 
 from . import maths as m
-from .errors import ProblemError, check_int
-from .hardpoints import DEFAULT_FACTORS, check_offsets_fit
+from .errors import ModelFailure, ProblemError, check_int
+from .hardpoints import DEFAULT_FACTORS
 from .inverse import FEAS_TOL, _Nlp, _starts
-from .targets import DEFAULT_RANGE_MM, QUANTITIES, Targets, _did_you_mean
+from .targets import DEFAULT_RANGE_MM, QUANTITIES, Targets, _did_you_mean, for_suspension
 
 SENSES = ("min", "max")
 EPS_MARGIN = 1e-9  # scaled: the epsilon constraint is imposed this much inside its level
@@ -98,8 +98,8 @@ def front_targets(problem, targets: Targets | None) -> Targets:
             "a Pareto front, which takes no tolerances; leave it out (suspopt inverse --tolerances "
             "takes it)"
         )
-    check_offsets_fit(targets.design_space, problem.suspension, f"{targets.source}: design_space")
-    return Targets((), targets.targets + targets.constraints, dict(targets.design_space), targets.source)
+    space = for_suspension(targets, problem.suspension).design_space  # the corner type's defaults
+    return Targets((), targets.targets + targets.constraints, dict(space), targets.source)
 
 
 @dataclass
@@ -261,10 +261,6 @@ def pareto(
     cloud_df = random_cloud(front, cloud, seed + 1) if cloud else None
     return ParetoResult(tuple(objectives), pd.DataFrame(rows), cloud_df, round(time.perf_counter() - t0, 3),
                         iterations)  # fmt: skip
-
-
-class ModelFailure(RuntimeError):
-    """No start gave a usable optimum of an objective (the CLI exits with 1)."""
 
 
 def _row(front: _Front, k: int, r: dict, eps: float, note: str) -> dict:

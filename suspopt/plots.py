@@ -112,7 +112,8 @@ def castor_scatter(castor_deg, max_rack_force_n, out_dir):
     return _save(fig, Path(out_dir) / "castor_vs_max_rack_force.png")
 
 
-SWEEP_FIGURES = 3
+# the files sweep_figures writes, in its order (a sweep clears them when it starts anew)
+SWEEP_FIGURE_FILES = ("rack_force_vs_ay.png", "rack_force_vs_slip.png", "castor_vs_max_rack_force.png")
 
 
 def sweep_figures(out_dir, ay, slip, force, castor_deg, max_rack_force_n, note="", parts=None):
@@ -125,7 +126,7 @@ def sweep_figures(out_dir, ay, slip, force, castor_deg, max_rack_force_n, note="
         lambda: overlaid_curves(ay, slip, force, out_dir, note=note, axes=("slip_deg",))[0],
         lambda: castor_scatter(castor_deg, max_rack_force_n, out_dir),
     )
-    return [drawers[k]() for k in (range(SWEEP_FIGURES) if parts is None else parts)]
+    return [drawers[k]() for k in (range(len(SWEEP_FIGURE_FILES)) if parts is None else parts)]
 
 
 def warm_up():

@@ -89,7 +89,7 @@ def local_sensitivities(engine, problem, offsets=None, ay_star: float | None = N
     rows = {
         "max_rack_force_N": f_p,  # envelope theorem
         "ay_at_max_mps2": d_ay,
-        "slip_at_max_deg": dalpha * d_ay,
+        "slip_at_max_deg": m.jacobian(slip, hp) + dalpha * d_ay,  # direct: the camber of a .tir tyre
     }
     for name, rate in rate_expressions(engine, hp).items():
         rows[name] = m.jacobian(rate, hp)

@@ -59,12 +59,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .designs import make_design
+from .designs import factor_names, make_design
 from .engine import engine_for
 from .errors import ProblemError, check_int
 from .geometry import CONVENTIONS, DESIGN_FACTORS
-from .hardpoints import DEFAULT_FACTORS, check_offsets_fit, flat_m, offset_index, parse_offset_name
+from .hardpoints import DEFAULT_FACTORS, check_offsets_fit, flat_m, offset_index
 from .performance import CURVE_COLUMNS, PERFORMANCE, forward_values
+from .plots import SWEEP_FIGURE_FILES
 from .problem import output_dir
 from .version import MODEL_VERSION
 
@@ -74,8 +75,14 @@ CURVE_KEEP = ("ay_mps2", "slip_deg", "rack_force_N", "travel_inner_mm", "travel_
 MAX_OVERLAID = 512
 MAX_WORKERS = 64  # threads a sweep may ask of the mapped graph (a typo guard, not a tuning)
 META_KEY = b"suspopt"  # Parquet schema metadata of a chunk file: its plan and number
-FIGURES = ("rack_force_vs_ay.png", "rack_force_vs_slip.png", "castor_vs_max_rack_force.png")
-OUTPUTS = ("manifest.json", "sweep.parquet", "sweep.csv", "curves.parquet", "problem.toml", *FIGURES)
+OUTPUTS = (
+    "manifest.json",
+    "sweep.parquet",
+    "sweep.csv",
+    "curves.parquet",
+    "problem.toml",
+    *SWEEP_FIGURE_FILES,
+)
 INTERRUPTING = (signal.SIGINT, signal.SIGTERM)
 
 
@@ -134,22 +141,11 @@ def _plan_hash(plan: dict) -> str:
     return hashlib.sha256(json.dumps(plan, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def _factors_for(problem, factors):
+def _factors_for(problem, factors) -> tuple:
     """The factors asked for, or the suspension type's default study factors; all of its type."""
-    if factors is None or (not isinstance(factors, str) and len(factors) == 0):
-        return DEFAULT_FACTORS[problem.suspension]
-    names = [f.strip() for f in factors.split(",") if f.strip()] if isinstance(factors, str) else factors
-    valid = [f for f in names if isinstance(f, str) and _is_offset_name(f)]  # make_design names the rest
-    check_offsets_fit(valid, problem.suspension, "factors")
-    return factors
-
-
-def _is_offset_name(name: str) -> bool:
-    try:
-        parse_offset_name(name)
-    except ProblemError:
-        return False
-    return True
+    names = factor_names(factors, DEFAULT_FACTORS[problem.suspension])
+    check_offsets_fit(names, problem.suspension, "factors")
+    return names
 
 
 def hardpoint_rows(problem, offsets: pd.DataFrame) -> np.ndarray:

@@ -30,8 +30,9 @@ import pandas as pd
 
 from . import maths as m
 from .engine import engine_for
-from .errors import ProblemError, check_int
-from .geometry import CONVENTIONS, DESIGN_FACTORS
+from .errors import ModelFailure, ProblemError, check_int
+from .evaluate import finite_or_none
+from .geometry import CONVENTIONS
 from .hardpoints import SUSPENSION_POINTS, flat_m, offsets_of, parse_offset_name
 from .performance import (
     PERFORMANCE,
@@ -41,8 +42,8 @@ from .performance import (
     spp_function,
 )
 from .problem import read_toml_file
+from .targets import QUANTITIES
 
-QUANTITIES = DESIGN_FACTORS + PERFORMANCE
 AGREE_REL_TOL = 1e-6  # the linearised chain must reproduce the forward model's values this well
 MC_CHUNK = 256  # Monte Carlo samples per engine call (the sweep's chunk size)
 MAX_MC_SAMPLES = 1_000_000  # more than this is a typo, not a study
@@ -228,10 +229,6 @@ def _chain(engine, convention: str, at_end: bool):
     return _CHAINS[key]
 
 
-class ModelFailure(RuntimeError):
-    """The forward model fails at the design to analyse (the CLI exits with 1)."""
-
-
 def first_order(lin: Linearisation, tol: Tolerances) -> dict:
     """{quantity: {"sigma": ..., "contributions": {offset: share of the variance}}}."""
     s = np.array(list(tol.sigmas_mm.values()), dtype=float)
@@ -321,9 +318,7 @@ class ToleranceResult:
         return out
 
     def to_dict(self) -> dict:
-        def clean(v):
-            return None if v is None or not math.isfinite(v) else float(v)
-
+        clean = finite_or_none
         doc = {
             "nominal": {k: clean(v) for k, v in self.nominal.items()},
             "first_order": {

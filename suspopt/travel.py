@@ -104,7 +104,7 @@ class SweepSolvers:
     def __init__(self, graph):
         c, hp = graph.corner, graph.hp
         up = m.vertcat(0, 0, 1)
-        self.design_contact_z = c.contact_point(c.design_pose(), up)[2]
+        self.design_contact_z = graph.ground_z
         y, p = m.sym("y", STATE_SIZE), m.sym("p", 2)
         x, length = state_pose(y), state_strut_length(y)
         bump_res = m.vertcat(
@@ -113,11 +113,11 @@ class SweepSolvers:
         self.bump = m.rootfinder(
             "sweep_bump", m.Function("sweep_bump_g", [y, p, hp], [bump_res]), tol=TOL_M, max_iter=MAX_ITER
         )
-        roll_res = m.vertcat(c.residual(x, length, 0), self._ground(c, x, p[0], p[1]))
+        roll_res = m.vertcat(c.residual(x, length, 0), graph.ground_residual(x, p[0], p[1]))
         self.roll = m.rootfinder(
             "sweep_roll", m.Function("sweep_roll_g", [y, p, hp], [roll_res]), tol=TOL_M, max_iter=MAX_ITER
         )
-        self.roll_ground = m.Function("sweep_ground", [y, p, hp], [self._ground(c, x, p[0], p[1])])
+        self.roll_ground = m.Function("sweep_ground", [y, p, hp], [graph.ground_residual(x, p[0], p[1])])
         self.bump_height = m.Function(
             "sweep_height", [y, hp], [c.contact_point(x, up)[2] - self.design_contact_z]
         )
@@ -141,14 +141,6 @@ class SweepSolvers:
         }
         self.state = m.Function("sweep_state", [hp, y, s, phi], [STATE.stack(values)])
         self.design_guess = graph.design_guess
-
-    @staticmethod
-    def _ground(c, x, phi, rc_z):
-        """Distance of the contact point from the ground rolled by phi about (0, rc_z) [m]."""
-        n = ground_normal(phi)
-        p = c.contact_point(x, n)
-        design_z = c.contact_point(c.design_pose(), m.vertcat(0, 0, 1))[2]
-        return -m.sin(phi) * p[1] + m.cos(phi) * (p[2] - rc_z) - (design_z - rc_z)
 
     def values(self, hp, y, rack, phi=0.0) -> dict:
         column = m.to_numpy(self.state(hp, y, rack, phi)).ravel()

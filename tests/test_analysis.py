@@ -103,3 +103,19 @@ def test_analyze_command(tmp_path):
     for name in ("report.html", "sobol.csv", "local.csv", "extended.csv"):
         assert (again / name).exists(), name
     assert main(["analyze", str(tmp_path / "nothing")]) == 2
+
+
+def test_local_sensitivities_equal_the_tolerance_chain_with_a_cambered_tyre():
+    """With a .tir tyre the slip depends on the hardpoints directly (the camber), not only
+    through ay*: the envelope formulas must agree with the AD of the nested rootfinder."""
+    from suspopt import load_problem
+    from suspopt.engine import engine_for
+    from suspopt.tolerance import linearise
+
+    mf = load_problem("problems/thesis_mcpherson_mf61.toml")
+    base = evaluate(mf)
+    s = local_sensitivities(engine_for(mf), mf, None, base.performance["ay_at_max_mps2"])
+    chain = linearise(mf).jacobian_per_mm.loc[s.index, s.columns]
+    scale = np.abs(chain.to_numpy()).max(axis=1, keepdims=True)
+    assert np.abs(s.to_numpy() - chain.to_numpy()).max() <= 1e-9 * scale.max()
+    assert np.all(np.abs(s.to_numpy() - chain.to_numpy()) <= 1e-9 * np.maximum(scale, 1e-12))

@@ -211,3 +211,12 @@ def test_the_damper_turns_with_the_lower_wishbone(graph, hp, dw):
         "damper_length_mm"
     ]
     assert bump[37.5] < bump[0.0] < bump[-37.5]
+
+
+@pytest.mark.parametrize("factors", [None, "", " , ", ()])
+def test_no_factors_named_means_the_types_own_defaults(dw, factors):
+    from suspopt.hardpoints import DEFAULT_FACTORS
+    from suspopt.sweeps import sweep
+
+    table = sweep(dw, "lhs", factors=factors, samples=4, seed=1)
+    assert [c for c in table.columns if c.endswith("_mm")][:8] == list(DEFAULT_FACTORS["double_wishbone"])

@@ -142,3 +142,18 @@ def test_a_scatter_requirement_is_refused_by_name(capsys):
     assert (
         "a scatter requirement (sigmas, sigma_max) has no place on a Pareto front" in capsys.readouterr().err
     )
+
+
+def test_a_targets_file_on_a_double_wishbone_takes_its_design_space():
+    from suspopt import load_problem
+    from suspopt.hardpoints import DEFAULT_FACTORS
+    from suspopt.pareto import front_targets
+
+    dw = load_problem("problems/lotus_double_wishbone.toml")
+    t = targets_from_dict({"constraints": {"kpi_deg": {"min": 5.0}}}, require_targets=False)  # no space
+    front = front_targets(dw, t)
+    assert sorted(front.design_space) == sorted(DEFAULT_FACTORS["double_wishbone"])
+    assert [c.name for c in front.constraints] == ["kpi_deg"]
+    named = targets_from_dict({"targets": {"kpi_deg": {"min": 5.0}}, "design_space": {"h3_dx_mm": [-5, 5]}})
+    with pytest.raises(ProblemError, match="h3"):  # a McPherson point named on purpose is refused
+        front_targets(dw, named)
