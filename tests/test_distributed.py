@@ -14,7 +14,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
@@ -358,8 +357,6 @@ def test_offsets_travel_as_toml_text_that_reads_back_to_the_same_problem(problem
         assert isinstance(text, str)  # not the pickled dataclass
         back = dist._problem(text)
         assert back.model_key() == p.model_key() and back.hardpoints_mm == p.hardpoints_mm
-        flat = np.array([c for h in sorted(p.hardpoints_mm) for c in p.hardpoints_mm[h]])
-        assert np.array_equal(flat, [c for h in sorted(back.hardpoints_mm) for c in back.hardpoints_mm[h]])
 
 
 def test_tolerance_monte_carlo_on_a_local_cluster_equals_the_local_engine():

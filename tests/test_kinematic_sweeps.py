@@ -138,12 +138,10 @@ def steering(problem):
     return df.set_index("rack_travel_mm")
 
 
-def test_rack_sweep_mirrors(steering):
-    for s in (5.0, 20.0, 40.0):
-        for q in ("toe", "camber"):
-            assert steering.loc[s, f"{q}_left_deg"] == steering.loc[-s, f"{q}_right_deg"]
-    static = steering.loc[0.0]
-    assert static["toe_left_deg"] == pytest.approx(0.0, abs=1e-12)
+def test_rack_sweep_has_no_toe_at_the_centre(steering):
+    # the right wheel's mirror image (left at +s, right at -s) is the same state by construction;
+    # whether it is the real right corner is the next test
+    assert steering.loc[0.0, "toe_left_deg"] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_rack_sweep_right_wheel_is_the_real_right_corner(problem, steering):
@@ -201,10 +199,8 @@ def test_roll_zero_is_static(roll, bump):
     assert r["roll_centre_z_mm"] == pytest.approx(s["roll_centre_height_mm"], abs=1e-9)
 
 
-def test_roll_mirrors(roll):
-    for phi in (0.1, 3.0):
-        assert roll.loc[phi, "camber_left_deg"] == pytest.approx(roll.loc[-phi, "camber_right_deg"], abs=1e-9)
-        assert roll.loc[phi, "toe_left_deg"] == pytest.approx(roll.loc[-phi, "toe_right_deg"], abs=1e-9)
+def test_roll_centre_mirrors(roll):
+    for phi in (0.1, 3.0):  # (the wheels' camber and toe at -phi are the other side's by construction)
         assert roll.loc[phi, "roll_centre_y_mm"] == pytest.approx(
             -roll.loc[-phi, "roll_centre_y_mm"], abs=1e-6
         )

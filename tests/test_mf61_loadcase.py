@@ -17,7 +17,6 @@ import pytest
 import suspopt
 from suspopt.engine import engine_for
 from suspopt.hardpoints import flat_m
-from suspopt.loadcase import G
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -140,7 +139,8 @@ def test_a_missing_tyre_file_is_named(tmp_path):
 def test_mass_balance_uses_g(mf_problem):
     out = _points(mf_problem, [3.0])
     assert out.column("fz_inner_N")[0] + out.column("fz_outer_N")[0] == pytest.approx(
-        mf_problem.vehicle.front_axle_mass_kg * G, rel=1e-14
+        mf_problem.vehicle.front_axle_mass_kg * 9.81,
+        rel=1e-14,  # the thesis' g [m/s²]
     )
 
 

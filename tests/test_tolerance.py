@@ -101,11 +101,22 @@ def lin(problem):
 
 def test_linearisation_is_at_the_forward_model(lin, problem):
     from suspopt import evaluate
+    from suspopt import maths as m
+    from suspopt.engine import engine_for
+    from suspopt.hardpoints import flat_m
+    from suspopt.targets import QUANTITIES
+    from suspopt.tolerance import _chain
 
     assert lin.agree and not lin.at_end
     fwd = evaluate(problem)
-    for k, v in {**fwd.design_factors, **fwd.performance}.items():
+    forward = {**fwd.design_factors, **fwd.performance}
+    for k, v in forward.items():  # the nominal is the forward row, under the right names
         assert lin.nominal[k] == pytest.approx(v, rel=1e-12, abs=1e-12)
+    # the differentiated chain (its own rootfinders, not the forward model's) has the same values
+    chain = _chain(engine_for(problem), "iso", False)
+    q = m.to_numpy(chain(flat_m(problem.hardpoints_mm), forward["ay_at_max_mps2"])[0]).ravel()
+    for k, v in zip(QUANTITIES, q, strict=True):
+        assert v == pytest.approx(forward[k], rel=1e-12, abs=1e-12), k
 
 
 COORDS = ("h3_dx_mm", "h4_dz_mm", "h6_dy_mm", "h7_dx_mm", "h8_dx_mm")

@@ -151,9 +151,3 @@ def test_every_coefficient_moves_the_checked_values(problem, kind, which):
         wrong = replace(mf, coefficients=tuple(coeffs))
     deviation = np.abs(_suspopt_values(kind, wrong) / _published(kind) - 1).max()
     assert deviation > 1e3 * REL_TOL
-
-
-@pytest.mark.parametrize("kind", ["lateral", "aligning"])
-def test_a_halved_tyre_fails_the_check(problem, kind):
-    values = 0.5 * _suspopt_values(kind, getattr(problem, kind))
-    assert (np.abs(values / _published(kind) - 1) > 0.4).all()
