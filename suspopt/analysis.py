@@ -38,7 +38,11 @@ from .regression import backward_elimination, design_matrix, ols, vif
 
 log = logging.getLogger("suspopt")
 _ALL_OFFSETS = frozenset(o for kind in SUSPENSIONS for o in offsets_of(kind))  # every type's
-EXTENDED = ("steering_arm_mm", "roll_centre_height_mm", "camber_gain_deg_per_mm", "bump_steer_deg_per_mm")
+# Factors beside the design factors: geometry every sweep table holds, and the kinematic gains
+# at design, which only the model gives (extended_factors)
+GEOMETRY_FACTORS = ("steering_arm_mm", "roll_centre_height_mm")
+GAIN_FACTORS = ("camber_gain_deg_per_mm", "bump_steer_deg_per_mm")
+EXTENDED = (*GEOMETRY_FACTORS, *GAIN_FACTORS)
 CASTOR_TRAIL = ("castor_deg", "castor_trail_mm")
 DEGREES = range(1, 5)  # the thesis fitted degree 4; above it the monomials outnumber any sweep's rows
 MIN_ROWS = 10  # converged rows an analysis needs
@@ -528,10 +532,6 @@ def _conventions(a: Analysis, engine, problem, offsets):
 # Across suspension types: the thesis' hypothesis tested
 
 
-# Factors beside the design factors: geometry every sweep table holds, and the kinematic gains
-# at design, which only the model gives (extended_factors)
-GEOMETRY_FACTORS = ("steering_arm_mm", "roll_centre_height_mm")
-GAIN_FACTORS = ("camber_gain_deg_per_mm", "bump_steer_deg_per_mm")
 # Degree 1 and 2 only: a model fitted on one type is evaluated outside that type's cloud of
 # factors, where every extra power grows fast. Degree 4 on 8 factors has C(12, 4) - 1 = 494 terms,
 # about one per row of a 512-row sweep: it reproduces one type's rows and predicts nothing beyond them.
@@ -540,9 +540,6 @@ CROSS_DEGREES = (1, 2)
 # "good" class (Table 5.2) in both directions.
 TRANSFER_R2 = 0.5
 TYPE_COLUMN = "suspension_type"
-# the factor sets of the models: the design factors alone; with the geometry of the table; with the
-# kinematic gains as well (with the model)
-FACTOR_SETS = ("design", "design+geometry", "design+geometry+gains")
 # Above this VIF within a type the design factors are near-exact functions of one another there
 # (castor trail and scrub follow from castor, KPI, the two wheel-centre offsets and the wheel
 # radius): the fit's weights along those near-identities are not physics and need not transfer.

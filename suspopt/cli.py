@@ -111,21 +111,11 @@ def cmd_evaluate(args) -> int:
 MAX_TRAVEL_POSITIONS = 10_000  # a finer grid than this is a typo, not a study
 
 
-def symmetric_grid(reach: float, step: float):
-    """0, +-step, +-2 step, ... inside +-reach, and +-reach itself: symmetric, design included."""
-    import numpy as np
-
-    k = int(math.floor(reach / step * (1 + 1e-12)))
-    inner = step * np.arange(-k, k + 1)
-    inner = inner[np.abs(inner) < reach * (1 - 1e-12)]
-    return np.concatenate([[-reach], inner, [reach]])
-
-
 def cmd_kinematics(args) -> int:
     """Bump sweep, and optionally a rack and a roll sweep: CSV and PNG each (docs/model.md §2.6)."""
     from .kinematics_plots import bump_figure, roll_figure, steering_figure
     from .problem import load_problem
-    from .travel import first_failure, roll_sweep, steering_sweep, travel_curves
+    from .travel import first_failure, roll_sweep, steering_sweep, symmetric_grid, travel_curves
 
     problem = load_problem(args.problem)
     reach = _finite_option("--travel", args.travel, positive=True)

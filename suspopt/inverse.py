@@ -395,10 +395,11 @@ class _Nlp:
         fo = first_order(lin, self.tol)
         return {t.name: (fo[t.name]["sigma"] if lin.agree else None) for t in self.robust}
 
-    def check(self, x, fwd: dict, at_end: bool = False) -> tuple[str, dict]:
+    def check(self, x, fwd: dict, at_end: bool = False, sigmas: dict | None = None) -> tuple[str, dict]:
         """Why the optimiser's values at x are not the forward model's (empty when they agree).
 
-        With robust goals the optimiser's first-order sigmas must be the tolerance analysis' too.
+        With robust goals the optimiser's first-order sigmas (``sigmas``, if the caller has them
+        already: :meth:`optimiser_sigmas` at x) must be the tolerance analysis' too.
         """
         opt = dict(zip(self.quantity_names, m.to_numpy(self.quantity_fn(x)).ravel(), strict=True))
         opt = {k: float(v) for k, v in opt.items()}
@@ -412,7 +413,7 @@ class _Nlp:
             if f[k] is None or not math.isfinite(v) or abs(v - f[k]) > AGREE_REL_TOL * max(abs(f[k]), 1.0)
         ]  # fmt: skip
         if not bad:
-            return self._check_sigmas(x, fwd, at_end), opt
+            return self._check_sigmas(x, fwd, at_end, sigmas), opt
         if set(bad) & set(MAX_QUANTITIES):
             return (
                 f"the optimiser's stationary point ({opt['max_rack_force_N']:.6g} N at ay = "
@@ -432,10 +433,10 @@ class _Nlp:
         nil = SIGMA_NIL_REL * max(self._scale_of(name), abs(value) if value is not None else 0.0, 1.0)
         return math.isfinite(sigma_opt) and abs(sigma_opt - sigma_ref) <= AGREE_REL_TOL * sigma_ref + nil
 
-    def _check_sigmas(self, x, fwd: dict, at_end: bool) -> str:
+    def _check_sigmas(self, x, fwd: dict, at_end: bool, opt: dict | None) -> str:
         if not self.robust:
             return ""
-        opt = self.optimiser_sigmas(x, at_end)
+        opt = self.optimiser_sigmas(x, at_end) if opt is None else opt
         ref = fwd.get("sigma")
         if ref is None or any(ref.get(k) is None for k in opt):
             return "the tolerance analysis fails at this design"
@@ -592,10 +593,9 @@ def inverse(problem, targets: Targets, *, starts: int = 8, seed: int = 0, conven
         r = nlp.solve(x0, at_end, bands)
         iterations += r["iterations"]
         fwd = nlp.forward(r["x"])[0]
-        reason, opt = nlp.check(r["x"], fwd, at_end)
-        r.update(
-            forward=fwd, reason=reason, opt=opt, at_end=at_end, opt_sigma=nlp.optimiser_sigmas(r["x"], at_end)
-        )
+        sigmas = nlp.optimiser_sigmas(r["x"], at_end)  # the sigma Function holds second derivatives
+        reason, opt = nlp.check(r["x"], fwd, at_end, sigmas)
+        r.update(forward=fwd, reason=reason, opt=opt, at_end=at_end, opt_sigma=sigmas)
         return r
 
     def entry(r):

@@ -57,8 +57,18 @@ from .kinematics import STATE_SIZE, ground_normal, state_pose, state_strut_lengt
 
 DEFAULT_REACH_MM = 100.0  # the thesis' Figures 3.3 and 3.5 span +-100 mm of wheel travel
 DEFAULT_STEP_MM = 2.0
+DEFAULT_RACK_MM, DEFAULT_RACK_STEP_MM = 40.0, 2.0  # a rack sweep's default: +-40 mm of rack travel
+DEFAULT_ROLL_DEG, DEFAULT_ROLL_STEP_DEG = 3.0, 0.5  # a roll sweep's default: about 0.6 g of body roll
 MAX_SUBSTEP = {"bump": 5e-3, "rack": 5e-3, "roll": math.radians(0.5)}  # continuation substeps [m, rad]
 _DEG = 180.0 / math.pi
+
+
+def symmetric_grid(reach: float, step: float) -> np.ndarray:
+    """0, +-step, +-2 step, ... inside +-reach, and +-reach itself: symmetric, design included."""
+    k = int(math.floor(reach / step * (1 + 1e-12)))
+    inner = step * np.arange(-k, k + 1)
+    inner = inner[np.abs(inner) < reach * (1 - 1e-12)]
+    return np.concatenate([[-reach], inner, [reach]])
 
 
 def coordinate_column(problem) -> str:
@@ -261,8 +271,7 @@ def travel_curves(problem, offsets=None, travel_mm=None, rack_travel_mm: float =
     """
     graph, hp, sv, y0 = _setup(problem, offsets)
     if travel_mm is None:
-        k = DEFAULT_REACH_MM / DEFAULT_STEP_MM
-        travel_mm = DEFAULT_STEP_MM * np.arange(-k, k + 1)
+        travel_mm = symmetric_grid(DEFAULT_REACH_MM, DEFAULT_STEP_MM)
     travel = np.asarray(travel_mm, dtype=float)
     rack = rack_travel_mm * 1e-3
     found = _continuation(
@@ -333,6 +342,8 @@ def steering_sweep(problem, offsets=None, rack_mm=None):
     ``[vehicle] wheelbase_mm``.
     """
     graph, hp, sv, y0 = _setup(problem, offsets)
+    if rack_mm is None:
+        rack_mm = symmetric_grid(DEFAULT_RACK_MM, DEFAULT_RACK_STEP_MM)
     rack = np.asarray(rack_mm, dtype=float)
     targets = np.concatenate([rack, -rack]) * 1e-3
 
@@ -398,6 +409,8 @@ def roll_sweep(problem, offsets=None, roll_deg=None):
     (positive toward the right) and as height above the ground.
     """
     graph, hp, sv, y0 = _setup(problem, offsets)
+    if roll_deg is None:
+        roll_deg = symmetric_grid(DEFAULT_ROLL_DEG, DEFAULT_ROLL_STEP_DEG)
     roll = np.asarray(roll_deg, dtype=float)
     rc_z = static_roll_centre_z(sv, hp, y0)
     # the left wheel sees the ground rolled by -phi (the load case's sign), the mirrored right +phi

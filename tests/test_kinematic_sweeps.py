@@ -281,3 +281,13 @@ def test_cli_writes_three_tables(tmp_path):
 def test_cli_bad_sweep_options(tmp_path, capsys, options, message):
     assert main(["kinematics", THESIS, *options, "--out", str(tmp_path)]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_the_rack_and_roll_sweeps_have_defaults(problem):
+    from suspopt.travel import DEFAULT_RACK_MM, DEFAULT_ROLL_DEG
+
+    rack = steering_sweep(problem)  # no grid given: +-40 mm in 2 mm steps
+    assert rack["converged"].all() and rack["rack_travel_mm"].max() == DEFAULT_RACK_MM
+    assert 0.0 in set(rack["rack_travel_mm"]) and len(rack) == 41
+    roll = roll_sweep(problem)
+    assert roll["converged"].all() and roll["roll_deg"].max() == DEFAULT_ROLL_DEG and len(roll) == 13
