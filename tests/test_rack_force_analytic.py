@@ -18,6 +18,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from pacejka87_reference import magic_formula
 from scipy.optimize import brentq
 
 import suspopt
@@ -26,17 +27,8 @@ G = 9.81
 REL_TOL = 1e-9
 
 
-def magic_formula(fz_kn, alpha_deg, mf, lateral: bool):
-    """Thesis eq. 2.3-2.8 (pure slip, no shifts), written out on their own."""
-    a, c = mf.coefficients, mf.shape_factor
-    d = a[0] * fz_kn**2 + a[1] * fz_kn
-    if lateral:
-        bcd = a[2] * math.sin(a[3] * math.atan(a[4] * fz_kn))
-    else:
-        bcd = (a[2] * fz_kn**2 + a[3] * fz_kn) / math.exp(a[4] * fz_kn)
-    b, e = bcd / (c * d), a[5] * fz_kn**2 + a[6] * fz_kn + a[7]
-    x = b * alpha_deg
-    return d * math.sin(c * math.atan(x + e * (math.atan(x) - x)))
+def tyre(fz_kn, alpha_deg, mf, lateral: bool):
+    return magic_formula(lateral, fz_kn, alpha_deg, mf.shape_factor, mf.coefficients)
 
 
 def aligning_moments_by_hand(problem, ay):
@@ -47,14 +39,14 @@ def aligning_moments_by_hand(problem, ay):
     fz_out = (v.front_axle_mass_kg * G / 2 + transfer) / 1e3
 
     def balance(alpha):
-        fy = magic_formula(fz_in, alpha, problem.lateral, True)
-        return fy + magic_formula(fz_out, alpha, problem.lateral, True) - v.front_axle_mass_kg * ay
+        fy = tyre(fz_in, alpha, problem.lateral, True)
+        return fy + tyre(fz_out, alpha, problem.lateral, True) - v.front_axle_mass_kg * ay
 
     # the smallest root: the first sign change on a fine grid brackets it
     grid = np.linspace(0.0, 20.0, 2001)
     k = next(i for i, a in enumerate(grid) if balance(a) > 0)
     alpha = brentq(balance, grid[k - 1], grid[k], xtol=1e-15, rtol=4 * np.finfo(float).eps)
-    mz = [magic_formula(fz, alpha, problem.aligning, False) for fz in (fz_in, fz_out)]
+    mz = [tyre(fz, alpha, problem.aligning, False) for fz in (fz_in, fz_out)]
     return alpha, mz[0], mz[1]
 
 

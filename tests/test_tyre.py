@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from pacejka87_reference import magic_formula
 
 from suspopt.tyre import aligning_moment, lateral_force
 
@@ -91,17 +92,6 @@ PUBLISHED = {
 REL_TOL = 1e-12  # two arrangements of the same formula in double precision agree far better
 
 
-def magic_formula_by_hand(kind, fz, alpha, c, a):
-    d = a[0] * fz**2 + a[1] * fz
-    if kind == "lateral":
-        bcd = a[2] * math.sin(a[3] * math.atan(a[4] * fz))
-    else:
-        bcd = (a[2] * fz**2 + a[3] * fz) / math.exp(a[4] * fz)
-    b = bcd / (c * d)
-    e = a[5] * fz**2 + a[6] * fz + a[7]
-    return d * math.sin(c * math.atan(b * alpha + e * (math.atan(b * alpha) - b * alpha)))
-
-
 SUSPOPT = {"lateral": lateral_force, "aligning": aligning_moment}
 
 
@@ -124,7 +114,7 @@ def test_tyre_against_the_published_equations(problem, kind):
     values = _suspopt_values(kind, mf)
     np.testing.assert_allclose(values, _published(kind), rtol=REL_TOL, atol=0)
     c, a = TABLE_2_2[kind]
-    by_hand = [magic_formula_by_hand(kind, fz, alpha, c, a) for fz, alpha in PUBLISHED]
+    by_hand = [magic_formula(kind == "lateral", fz, alpha, c, a) for fz, alpha in PUBLISHED]
     np.testing.assert_allclose(values, by_hand, rtol=REL_TOL, atol=0)
     # and the vectorised call (numpy arrays, as the sweeps use it) gives the same numbers
     fz, alpha = np.array(list(PUBLISHED)).T
