@@ -112,7 +112,7 @@ class AxleGraph:
         x, ls = state_pose(y), state_strut_length(y)
         res = m.vertcat(
             self.corner.residual(x, ls, p[1]),
-            self.corner.wheel_centre(x)[2] - self.corner.design_wheel_centre[2] - p[0],
+            self.corner.wheel_centre(x)[2] - self.corner.points[self.corner.WHEEL_CENTRE][2] - p[0],
         )
         g = m.Function("travel_g", [y, p, self.hp], [res])
         rf = m.rootfinder("travel", g, tol=TOL_M, max_iter=MAX_ITER)
@@ -199,7 +199,7 @@ class AxleGraph:
         rod = m.unit(outer - c.inner_track_rod(0))
         q_moment = m_axis * rod[1] / m.dot(rod, m.cross(axis, outer - lower))
         residual = m.norm_inf(m.vertcat(m.substitute(closure, s, 0), self.ground_residual(x, roll)))
-        travel = c.wheel_centre(x)[2] - c.design_wheel_centre[2]
+        travel = c.wheel_centre(x)[2] - c.points[c.WHEEL_CENTRE][2]
         values = {"q_work_N": q_work, "q_moment_N": q_moment, "steer_rate_rad_per_m": omega[2],
                   "travel_m": travel, "residual": residual}  # fmt: skip
         return m.Function(
@@ -314,7 +314,7 @@ def design_factor_expressions(graph: AxleGraph, convention: str):
     c = graph.corner
     lower, upper = c.design_steering_axis()
     values = steering_axis_factors(
-        lower, upper, c.design_wheel_centre, graph.loaded_radius_m, convention, 1.0
+        lower, upper, c.points[c.WHEEL_CENTRE], graph.loaded_radius_m, convention, 1.0
     )
     camber, toe = wheel_angles(c.spin_axis(c.design_pose()))
     deg = 180.0 / math.pi
@@ -322,7 +322,7 @@ def design_factor_expressions(graph: AxleGraph, convention: str):
         "camber_deg": deg * camber,
         "toe_deg": deg * toe,
         "roll_centre_height_mm": 1e3 * (graph.roll_centre_z - graph.ground_z),
-        "steering_arm_mm": 1e3 * distance_to_line(c.design_outer_track_rod, lower, upper),
+        "steering_arm_mm": 1e3 * distance_to_line(c.points[c.OUTER_TRACK_ROD], lower, upper),
     })  # fmt: skip
     return m.vertcat(*[values[k] for k in DESIGN_FACTORS])
 

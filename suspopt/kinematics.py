@@ -113,20 +113,12 @@ class RigidCorner:
     def wheel_centre(self, x):
         return self.knuckle_points(x)[self.WHEEL_CENTRE]
 
-    @property
-    def design_wheel_centre(self):
-        return self.points[self.WHEEL_CENTRE]
-
     def spin_axis(self, x):
         """Outboard unit spin axis of the wheel at pose x."""
         return self.knuckle_points(x)["axle"]
 
     def outer_track_rod(self, x):
         return self.knuckle_points(x)[self.OUTER_TRACK_ROD]
-
-    @property
-    def design_outer_track_rod(self):
-        return self.points[self.OUTER_TRACK_ROD]
 
     def inner_track_rod(self, rack_travel):
         """The rack end of the track rod, moved by the rack travel along +y [m]."""
