@@ -90,7 +90,7 @@ def write_time(chunks: Path, rows: int) -> float:
     """Seconds to write one chunk of ``rows`` configurations (rows and curves files), as the client does."""
     import pyarrow.parquet as pq
 
-    from suspopt.sweeps import _write_atomic
+    from suspopt.studies.sweep.run import _write_atomic
 
     names = sorted(chunks.glob("rows_*.parquet"))
     r = pd.concat([pq.read_table(f).to_pandas() for f in names])[:rows]

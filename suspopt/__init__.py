@@ -1,34 +1,21 @@
 """suspopt: front-suspension design (McPherson, double wishbone) on one CasADi graph.
 
-The pipeline, one module each:
+The package is cut in layers; each imports only the layers below it (docs/architecture.md, checked
+by the import contract in ``pyproject.toml``):
 
-- :mod:`suspopt.problem`      problem files -> frozen, validated dataclasses
-- :mod:`suspopt.hardpoints`   hardpoint names and offsets
-- :mod:`suspopt.geometry`     design factors (pure functions, any suspension type)
-- :mod:`suspopt.mechanism`    is the corner a mechanism at all (checked before solving)
-- :mod:`suspopt.kinematics`   knuckle-pose closure equations of a McPherson corner; corner roles
-- :mod:`suspopt.double_wishbone` upright-pose closure equations of a double wishbone
-- :mod:`suspopt.tyre`         Pacejka '87 lateral force and aligning moment
-- :mod:`suspopt.tir`          TNO/TYDEX .tir property files; :mod:`suspopt.mf61` the MF 6.1 model
-- :mod:`suspopt.loadcase`     steady-turn roll, load transfer and slip angle
-- :mod:`suspopt.axle`         the CasADi graph: roll -> travel -> loads -> rack force
-- :mod:`suspopt.engine`       batched (mapped, threaded) calls of the graph
-- :mod:`suspopt.performance`  steering performance parameters from the curve
-- :mod:`suspopt.evaluate`     one configuration, as a result object
-- :mod:`suspopt.travel`       bump, rack and roll sweeps as Lotus prints them
-- :mod:`suspopt.designs`      designs of experiments over hardpoint offsets
-- :mod:`suspopt.sweeps`       chunked, resumable forward sweeps to disk (:mod:`suspopt.version`)
-- :mod:`suspopt.targets`      targets files: values, ranges, scatter limits, design space
-- :mod:`suspopt.inverse`      inverse design with IPOPT on the same graph
-- :mod:`suspopt.tolerance`    hardpoint scatter -> scatter of the factors and SPPs (first order, MC)
-- :mod:`suspopt.pareto`       Pareto fronts between two SPPs or design factors
-- :mod:`suspopt.regression`   the thesis' polynomial models, elimination, VIF, CV R²
-- :mod:`suspopt.sensitivity`  exact local (AD) and global (Sobol) sensitivities
-- :mod:`suspopt.analysis`     the statistical study of a sweep; :mod:`suspopt.report` writes it
-- :mod:`suspopt.plots`        the figures; :mod:`suspopt.figure_process` draws a sweep's in a helper
-- :mod:`suspopt.cli`          the command line
+- :mod:`suspopt.cli`          the command line, one module per command
+- :mod:`suspopt.report`       the analysis written as Markdown and HTML
+- :mod:`suspopt.statistics`   the thesis' regression study of a sweep, and across types
+- :mod:`suspopt.studies`      designs, sweeps (local or Dask), inverse design, Pareto, tolerances
+- :mod:`suspopt.model`        the axle graph, the batched engine, SPPs, one configuration, Lotus sweeps
+- :mod:`suspopt.io`           problem files and the files around them
+- :mod:`suspopt.loadcases`    the load cases (a registry): today the front axle's steady turn
+- :mod:`suspopt.corners`      the corner types (a registry): McPherson, double wishbone
+- :mod:`suspopt.tyres`        the tyre models (a registry): Pacejka '87 tables, MF 6.1 files
+- :mod:`suspopt.figures`      every figure, from arrays and tables
+- :mod:`suspopt.core`         the CasADi wall (maths), design-factor geometry, units, validators
 
-CasADi is imported only by :mod:`suspopt.maths`, the wall the model code is written against.
+CasADi is imported only by :mod:`suspopt.core.maths`, the wall the model code is written against.
 
 The public names below are loaded on first use (PEP 562), so ``import suspopt`` costs next to
 nothing and a command imports only the modules it needs.
@@ -37,29 +24,29 @@ nothing and a command imports only the modules it needs.
 from __future__ import annotations
 
 import importlib as _importlib
-import sys as _sys
-import types as _types
 from typing import TYPE_CHECKING as _TYPE_CHECKING
 
-__version__ = "0.1.0"
+from suspopt._version import __version__ as __version__
 
-# public name -> the module that defines it
-_EXPORTS = {
-    "Analysis": "analysis", "analyze": "analysis", "CrossType": "analysis", "cross_type": "analysis",
-    "ProblemError": "errors",
-    "Result": "evaluate", "evaluate": "evaluate", "performance_function": "evaluate",
-    "DESIGN_FACTORS": "geometry", "design_factors": "geometry",
-    "InverseResult": "inverse", "inverse": "inverse", "load_targets": "targets",
-    "PERFORMANCE": "performance",
-    "Problem": "problem", "load_problem": "problem",
-    "sweep": "sweeps",
-    "travel_curves": "travel", "steering_sweep": "travel", "roll_sweep": "travel",
-    "flat_m": "hardpoints",
-    "write_report": "report",
-    "read_tir": "tir",
-    "tolerance": "tolerance", "load_tolerances": "tolerance", "ToleranceResult": "tolerance",
-    "pareto": "pareto", "ParetoResult": "pareto",
-}  # fmt: skip
+# the module that defines them -> public names
+_MODULES = {
+    "statistics.analysis": ("Analysis", "analyze", "CrossType", "cross_type"),
+    "errors": ("ProblemError",),
+    "model.evaluate": ("Result", "evaluate", "performance_function"),
+    "core.geometry": ("DESIGN_FACTORS", "design_factors"),
+    "studies.optimise.inverse": ("InverseResult", "inverse"),
+    "studies.optimise.targets": ("load_targets",),
+    "model.performance": ("PERFORMANCE",),
+    "io.problem": ("Problem", "load_problem"),
+    "studies.sweep.run": ("sweep",),
+    "model.kinematic_sweeps": ("travel_curves", "steering_sweep", "roll_sweep"),
+    "corners.hardpoints": ("flat_m",),
+    "report.analysis": ("write_report",),
+    "tyres.tir": ("read_tir",),
+    "studies.tolerance": ("tolerance", "load_tolerances", "ToleranceResult"),
+    "studies.optimise.pareto": ("pareto", "ParetoResult"),
+}
+_EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
 
 __all__ = [
     "DESIGN_FACTORS", "PERFORMANCE", "Analysis", "CrossType", "InverseResult", "ParetoResult",
@@ -70,46 +57,26 @@ __all__ = [
 ]  # fmt: skip
 
 
-# functions named like the module that defines them: suspopt.evaluate is the function
-_SHADOWED = {name for name, module in _EXPORTS.items() if name == module}
-
-
 def __getattr__(name: str):
     module = _EXPORTS.get(name)
     if module is None:
         return _submodule(name)
-    value = getattr(_importlib.import_module(f".{module}", __name__), name)
+    value = getattr(_importlib.import_module(f"suspopt.{module}"), name)
     globals()[name] = value
     return value
 
 
 def _submodule(name: str):
-    """``suspopt.sweeps`` and the like: the eager imports of earlier versions made every submodule
-    an attribute of the package, so one is imported when it is first asked for."""
+    """``suspopt.studies``, ``suspopt.version`` and the like, imported when first asked for."""
     missing = AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    if name.startswith("__"):
+    if name.startswith("_"):
         raise missing
     try:
-        return _importlib.import_module(f".{name}", __name__)
+        return _importlib.import_module(f"{__name__}.{name}")
     except ModuleNotFoundError as exc:
         if exc.name != f"{__name__}.{name}":
             raise
         raise missing from None
-
-
-class _Package(_types.ModuleType):
-    """The import system binds each submodule on its package when it first loads it; where a
-    public function has its module's name (``evaluate``, ``inverse``) the function keeps the
-    name, whoever imports that module first -- as the eager ``from .evaluate import evaluate``
-    of earlier versions did."""
-
-    def __setattr__(self, name, value):
-        if name in _SHADOWED and isinstance(value, _types.ModuleType):
-            value = getattr(value, name)
-        super().__setattr__(name, value)
-
-
-_sys.modules[__name__].__class__ = _Package
 
 
 def __dir__():
@@ -117,18 +84,18 @@ def __dir__():
 
 
 if _TYPE_CHECKING:  # for type checkers and IDEs: the names as eager imports
-    from .analysis import Analysis, CrossType, analyze, cross_type
-    from .errors import ProblemError
-    from .evaluate import Result, evaluate, performance_function
-    from .geometry import DESIGN_FACTORS, design_factors
-    from .hardpoints import flat_m
-    from .inverse import InverseResult, inverse
-    from .pareto import ParetoResult, pareto
-    from .performance import PERFORMANCE
-    from .problem import Problem, load_problem
-    from .report import write_report
-    from .sweeps import sweep
-    from .targets import load_targets
-    from .tir import read_tir
-    from .tolerance import ToleranceResult, load_tolerances, tolerance
-    from .travel import roll_sweep, steering_sweep, travel_curves
+    from suspopt.core.geometry import DESIGN_FACTORS, design_factors
+    from suspopt.corners.hardpoints import flat_m
+    from suspopt.errors import ProblemError
+    from suspopt.io.problem import Problem, load_problem
+    from suspopt.model.evaluate import Result, evaluate, performance_function
+    from suspopt.model.kinematic_sweeps import roll_sweep, steering_sweep, travel_curves
+    from suspopt.model.performance import PERFORMANCE
+    from suspopt.report.analysis import write_report
+    from suspopt.statistics.analysis import Analysis, CrossType, analyze, cross_type
+    from suspopt.studies.optimise.inverse import InverseResult, inverse
+    from suspopt.studies.optimise.pareto import ParetoResult, pareto
+    from suspopt.studies.optimise.targets import load_targets
+    from suspopt.studies.sweep.run import sweep
+    from suspopt.studies.tolerance import ToleranceResult, load_tolerances, tolerance
+    from suspopt.tyres.tir import read_tir

@@ -1,5 +1,5 @@
 """``python -m suspopt`` is the ``suspopt`` command."""
 
-from .cli import main_exit
+from suspopt.cli import main_exit
 
 main_exit()

@@ -1,15 +1,6 @@
-"""Version of the model's results, distinct from the package version.
+"""``suspopt.version.MODEL_VERSION``, the path the README documents; the value lives in
+:mod:`suspopt._version`."""
 
-``MODEL_VERSION`` names the numbers the model computes, not the code that computes them. Bump it
-in the same commit as any change that alters a result (a value in a sweep table or a curve, a
-convergence flag, a column's name or type), and only then: a sweep's ``plan.json`` and every
-chunk it writes carry it, and ``sweep(..., resume=True)`` reuses nothing written under another
-value, so a resumed sweep never mixes rows of two models. Refactorings that leave every result
-equal to the last digit keep it.
+from suspopt._version import MODEL_VERSION, __version__
 
-History: "1" the first sweeps (no version recorded); "2" curves with a per-point ``converged``
-column and NaN at every point that failed; "3" corners that are no mechanism flagged before
-solving, and a peak inside the last grid interval located there instead of at ay_max.
-"""
-
-MODEL_VERSION = "3"
+__all__ = ["MODEL_VERSION", "__version__"]

@@ -3,8 +3,8 @@
 import numpy as np
 import pandas as pd
 
-from suspopt.geometry import STEERING_AXIS_FACTORS
-from suspopt.performance import PERFORMANCE
+from suspopt.core.geometry import STEERING_AXIS_FACTORS
+from suspopt.model.performance import PERFORMANCE
 
 CENTRES = {
     "castor_deg": 3.25, "kpi_deg": 13.0, "castor_trail_mm": 16.4, "scrub_radius_mm": -7.7,

@@ -1,8 +1,8 @@
 import pytest
 
 from suspopt import load_problem
-from suspopt.evaluate import engine_for
-from suspopt.hardpoints import flat_m
+from suspopt.corners.hardpoints import flat_m
+from suspopt.model.evaluate import engine_for
 
 
 @pytest.fixture(scope="session")
@@ -27,7 +27,7 @@ def hp(problem):
 
 def column(x):
     """A CasADi result as a flat float array."""
-    from suspopt.maths import to_numpy
+    from suspopt.core.maths import to_numpy
 
     return to_numpy(x).ravel()
 

@@ -6,11 +6,11 @@ import pytest
 import statsmodels.api as sm
 
 from suspopt import evaluate
-from suspopt.analysis import analyze
 from suspopt.cli import main
-from suspopt.report import write_report
-from suspopt.sensitivity import local_sensitivities
-from suspopt.sweeps import sweep
+from suspopt.report.analysis import write_report
+from suspopt.statistics.analysis import analyze
+from suspopt.studies.sensitivity import local_sensitivities
+from suspopt.studies.sweep.run import sweep
 
 
 @pytest.fixture(scope="module")
@@ -109,8 +109,8 @@ def test_local_sensitivities_equal_the_tolerance_chain_with_a_cambered_tyre():
     """With a .tir tyre the slip depends on the hardpoints directly (the camber), not only
     through ay*: the envelope formulas must agree with the AD of the nested rootfinder."""
     from suspopt import load_problem
-    from suspopt.engine import engine_for
-    from suspopt.tolerance import linearise
+    from suspopt.model.engine import engine_for
+    from suspopt.studies.tolerance import linearise
 
     mf = load_problem("problems/thesis_mcpherson_mf61.toml")
     base = evaluate(mf)

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 from analysis_tables import synthetic_table
 
-from suspopt.analysis import analyze
 from suspopt.cli import main
 from suspopt.errors import ProblemError
+from suspopt.statistics.analysis import analyze
 
 
 @pytest.fixture

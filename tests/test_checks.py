@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from suspopt.errors import ProblemError, check_int
-from suspopt.tolerance import MAX_MC_SAMPLES, check_monte_carlo
+from suspopt.studies.tolerance import MAX_MC_SAMPLES, check_monte_carlo
 
 
 @pytest.mark.parametrize("value", [3, np.int64(3), np.int32(3)])

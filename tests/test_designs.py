@@ -5,9 +5,9 @@ import re
 import numpy as np
 import pytest
 
-from suspopt.designs import make_design
+from suspopt.corners.hardpoints import THESIS_FACTORS
 from suspopt.errors import ProblemError
-from suspopt.hardpoints import THESIS_FACTORS
+from suspopt.studies.designs import make_design
 
 
 def test_thesis512_phases_and_levels():

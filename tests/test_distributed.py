@@ -18,10 +18,10 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-import suspopt.sweeps as sweep_module
+import suspopt.studies.sweep.run as sweep_module
 from suspopt.cli import main
 from suspopt.errors import ProblemError
-from suspopt.sweeps import sweep
+from suspopt.studies.sweep.run import sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = dict(design="lhs", samples=128, range_mm=20, seed=3, chunk_size=16)  # 8 chunks
@@ -291,10 +291,11 @@ def _damaged_results():
 
 
 def test_a_returned_chunk_is_checked_as_a_chunk_read_back_from_disk(problem):
-    from suspopt.designs import make_design
-    from suspopt.distributed import ClusterRun
-    from suspopt.engine import engine_for
-    from suspopt.sweeps import _ChunkRun, _factors_for, evaluate_chunk
+    from suspopt.model.engine import engine_for
+    from suspopt.studies.designs import make_design
+    from suspopt.studies.sweep.chunks import evaluate_chunk
+    from suspopt.studies.sweep.dask import ClusterRun
+    from suspopt.studies.sweep.run import _ChunkRun, _factors_for
 
     table = make_design("lhs", _factors_for(problem, None), range_mm=20, samples=8, seed=1)
     table.index = pd.RangeIndex(len(table), name="config_id")
@@ -309,8 +310,8 @@ def test_a_returned_chunk_is_checked_as_a_chunk_read_back_from_disk(problem):
 
 
 def test_a_worker_of_another_version_refuses_the_chunk(problem, monkeypatch):
-    from suspopt import distributed as dist
-    from suspopt.problem import problem_to_toml
+    from suspopt.io.problem import problem_to_toml
+    from suspopt.studies.sweep import dask as dist
 
     spec = {"problem": problem_to_toml(problem), "convention": "iso", "compiled": False, "threads": 1,
             "suspopt_version": "0.1.0", "model_version": "0"}  # fmt: skip
@@ -348,8 +349,8 @@ def test_a_sweep_without_scheduler_never_imports_dask(tmp_path):
 
 
 def test_offsets_travel_as_toml_text_that_reads_back_to_the_same_problem(problem):
-    from suspopt import distributed as dist
-    from suspopt.problem import load_problem
+    from suspopt.io.problem import load_problem
+    from suspopt.studies.sweep import dask as dist
 
     for p in (problem.with_offsets({"h3_dz_mm": 0.1, "h8_dy_mm": -1 / 3}),
               load_problem(ROOT / "problems" / "lotus_double_wishbone.toml")):  # fmt: skip
@@ -362,8 +363,8 @@ def test_offsets_travel_as_toml_text_that_reads_back_to_the_same_problem(problem
 def test_tolerance_monte_carlo_on_a_local_cluster_equals_the_local_engine():
     # issue 13: the Monte Carlo of a tolerance analysis through --scheduler; same samples, so
     # the same statistics (the cluster runs the compiled graph, the local path the VM: 1e-9)
-    from suspopt.problem import load_problem
-    from suspopt.tolerance import tolerance
+    from suspopt.io.problem import load_problem
+    from suspopt.studies.tolerance import tolerance
 
     problem = load_problem()
     here = tolerance(problem, 0.5, monte_carlo=40, seed=3)

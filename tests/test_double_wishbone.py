@@ -12,12 +12,13 @@ import pytest
 
 import suspopt
 from suspopt import ProblemError
-from suspopt.axle import AxleGraph
-from suspopt.engine import engine_for
-from suspopt.hardpoints import DOUBLE_WISHBONE_POINTS, flat_m
-from suspopt.kinematics import state_pose, state_strut_length
-from suspopt.maths import to_numpy
-from suspopt.problem import load_problem, problem_to_toml
+from suspopt.core.maths import to_numpy
+from suspopt.corners.base import state_pose, state_strut_length
+from suspopt.corners.double_wishbone import POINTS as DOUBLE_WISHBONE_POINTS
+from suspopt.corners.hardpoints import flat_m
+from suspopt.io.problem import load_problem, problem_to_toml
+from suspopt.model.axle import AxleGraph
+from suspopt.model.engine import engine_for
 
 ROOT = Path(__file__).resolve().parents[1]
 UPRIGHT = ("lower_ball_joint", "upper_ball_joint", "outer_track_rod", "wheel_centre", "spindle")
@@ -72,7 +73,7 @@ def test_arm_lengths_and_the_rigid_upright_hold_under_roll(graph, hp, dw):
 
 
 def test_rack_velocity_by_ift_matches_re_solving(graph, hp):
-    from suspopt import maths as m
+    from suspopt.core import maths as m
 
     y0 = col(graph.design_guess(hp))
     step = 1e-6
@@ -126,14 +127,14 @@ def test_kinematic_roll_centre_by_the_definition(graph, hp, dw):
 
 
 def test_offsets_of_the_other_type_are_refused(dw):
-    with pytest.raises(ProblemError, match="h3_dz_mm moves h3, a point of a mcpherson corner"):
+    with pytest.raises(ProblemError, match="h3_dz_mm moves h3, a point of a McPherson corner"):
         suspopt.evaluate(dw, {"h3_dz_mm": 1.0})
     with pytest.raises(ProblemError, match="factors: h3_dx_mm moves h3"):
         suspopt.sweep(dw, "lhs", factors=["h3_dx_mm"], samples=4)
 
 
 def test_static_camber_keys_are_refused_for_a_double_wishbone(dw):
-    with pytest.raises(ProblemError, match="come from its spindle point"):
+    with pytest.raises(ProblemError, match="come from its hardpoints"):
         replace(dw, static_camber_deg=-1.0)
 
 
@@ -160,7 +161,7 @@ def test_sweep_inverse_and_analysis_end_to_end(dw, tmp_path):
     assert one.performance["max_rack_force_N"] == pytest.approx(table.iloc[5]["max_rack_force_N"], rel=1e-9)
     study = suspopt.analyze(table, responses=["max_rack_force_N"], degree=1)
     assert study.models.loc["max_rack_force_N", "r2"] > 0.5
-    from suspopt.inverse import targets_from_dict
+    from suspopt.studies.optimise.inverse import targets_from_dict
 
     base = suspopt.evaluate(dw).performance["max_rack_force_N"]
     targets = targets_from_dict({"targets": {"max_rack_force_N": round(base + 40.0, 1)}})
@@ -188,7 +189,7 @@ def test_the_damper_turns_with_the_lower_wishbone(graph, hp, dw):
     # the damper's lower end rides on the lower wishbone: its distances to the wishbone's two
     # pivots and to the lower ball joint stay those of the design when the body rolls, and the
     # damper shortens in bump (a damper turned the wrong way would lengthen)
-    from suspopt import maths as m
+    from suspopt.core import maths as m
 
     x = m.sym("x", 7)
     damper = m.Function("damper_lower", [graph.hp, x], [graph.corner.damper_lower(x)])
@@ -215,8 +216,8 @@ def test_the_damper_turns_with_the_lower_wishbone(graph, hp, dw):
 
 @pytest.mark.parametrize("factors", [None, "", " , ", ()])
 def test_no_factors_named_means_the_types_own_defaults(dw, factors):
-    from suspopt.hardpoints import DEFAULT_FACTORS
-    from suspopt.sweeps import sweep
+    from suspopt.corners.hardpoints import default_factors
+    from suspopt.studies.sweep.run import sweep
 
     table = sweep(dw, "lhs", factors=factors, samples=4, seed=1)
-    assert [c for c in table.columns if c.endswith("_mm")][:8] == list(DEFAULT_FACTORS["double_wishbone"])
+    assert [c for c in table.columns if c.endswith("_mm")][:8] == list(default_factors("double_wishbone"))

@@ -105,8 +105,8 @@ def test_kinematics_command_writes_csv_and_png(tmp_path):
         (
             ["evaluate", "--offset", "h3dz=1"],
             "error: h3dz: not an offset name (expected POINT_dx_mm, POINT_dy_mm or POINT_dz_mm, POINT a "
-            "hardpoint: h1..h8 for a McPherson corner, lower_ball_joint, wheel_centre, ... for a double "
-            "wishbone)",
+            "hardpoint: h1, h2, h3, ... of a McPherson; lower_front_pivot, lower_rear_pivot, "
+            "upper_front_pivot, ... of a double wishbone)",
         ),
         (
             ["evaluate", "--offset", "h3_dz_mm=ten"],
@@ -135,7 +135,7 @@ def test_console_script_and_cli_py_agree():
 
 
 def test_plot_of_a_failing_geometry_leaves_failed_points_out_and_says_so(problem):
-    from suspopt.evaluate import dense_curve
+    from suspopt.model.evaluate import dense_curve
 
     curve = dense_curve(problem, {"h7_dy_mm": -330})
     assert curve.attrs["failed_points"] > 0
@@ -170,4 +170,4 @@ def test_a_named_thesis_offset_is_refused_on_a_double_wishbone(tmp_path, capsys)
     targets.write_text("[targets]\nmax_rack_force_N = 1300\n[design_space]\nh3_dz_mm = [-10, 10]\n")
     code = main(["inverse", str(ROOT / "problems" / "lotus_double_wishbone.toml"), "--targets", str(targets),
                  "--out", str(tmp_path / "inv")])  # fmt: skip
-    assert code == 2 and "h3_dz_mm moves h3, a point of a mcpherson corner" in capsys.readouterr().err
+    assert code == 2 and "h3_dz_mm moves h3, a point of a McPherson corner" in capsys.readouterr().err

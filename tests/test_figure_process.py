@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import suspopt.plots as plots
-from suspopt.figure_process import FigureProcess, _draw
-from suspopt.plots import sweep_figures
+import suspopt.figures.curves as plots
+from suspopt.figures.curves import sweep_figures
+from suspopt.figures.process import FigureProcess, _draw
 
 NAMES = ["rack_force_vs_ay.png", "rack_force_vs_slip.png", "castor_vs_max_rack_force.png"]
 
@@ -130,7 +130,8 @@ def test_the_helper_dies_with_a_killed_sweep():
     import subprocess
     import sys
 
-    code = "from suspopt.figure_process import FigureProcess\nf = FigureProcess()\nprint(f.pid, flush=True)\n"
+    code = "from suspopt.figures.process import FigureProcess\n"
+    code += "f = FigureProcess()\nprint(f.pid, flush=True)\n"
     code += "import time\ntime.sleep(60)"
     parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     helper = int(parent.stdout.readline())

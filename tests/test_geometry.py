@@ -97,7 +97,7 @@ def test_camber_and_toe_signs():
 
 
 def test_graph_factors_equal_the_pure_function(engine, hp, problem):
-    from suspopt.geometry import DESIGN_FACTORS
+    from suspopt.core.geometry import DESIGN_FACTORS
 
     h = problem.hardpoints_mm
     for conv in ("iso", "thesis"):
@@ -109,7 +109,7 @@ def test_graph_factors_equal_the_pure_function(engine, hp, problem):
 
 def test_roll_centre_height_by_hand(engine, hp, problem):
     """Front-view construction done here with plain 2-D line algebra."""
-    from suspopt.geometry import DESIGN_FACTORS
+    from suspopt.core.geometry import DESIGN_FACTORS
 
     h = {k: np.array(v) for k, v in problem.hardpoints_mm.items()}
     t = (h["h3"][0] - h["h1"][0]) / (h["h2"][0] - h["h1"][0])

@@ -9,8 +9,8 @@ import pytest
 from suspopt import evaluate, load_problem
 from suspopt.cli import main
 from suspopt.errors import ProblemError
-from suspopt.inverse import inverse, load_targets, targets_from_dict
-from suspopt.sweeps import sweep
+from suspopt.studies.optimise.inverse import inverse, load_targets, targets_from_dict
+from suspopt.studies.sweep.run import sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 CHOSEN = {"h3_dx_mm": 3.0, "h3_dy_mm": -4.0, "h3_dz_mm": 6.0, "h4_dx_mm": -5.0, "h4_dy_mm": 2.0,

@@ -8,7 +8,7 @@ import pytest
 
 from suspopt.cli import main
 from suspopt.errors import ProblemError
-from suspopt.inverse import load_targets, targets_from_dict
+from suspopt.studies.optimise.inverse import load_targets, targets_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "problems" / "targets_example.toml"
@@ -92,7 +92,7 @@ def no_computation(monkeypatch):
         raise AssertionError("the computation started before the options were checked")
 
     # the package exports the function under the module's name: patch the module itself
-    monkeypatch.setattr(importlib.import_module("suspopt.inverse"), "inverse", refuse)
+    monkeypatch.setattr(importlib.import_module("suspopt.studies.optimise.inverse"), "inverse", refuse)
 
 
 def test_starts_zero_is_exit_2(tmp_path, capsys, no_computation):

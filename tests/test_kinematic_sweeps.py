@@ -13,12 +13,12 @@ import pandas as pd
 import pytest
 
 from suspopt import load_problem
-from suspopt.axle import AxleGraph
 from suspopt.cli import main
-from suspopt.engine import engine_for
-from suspopt.evaluate import evaluate
-from suspopt.hardpoints import flat_m
-from suspopt.travel import (
+from suspopt.corners.hardpoints import flat_m
+from suspopt.model.axle import AxleGraph
+from suspopt.model.engine import engine_for
+from suspopt.model.evaluate import evaluate
+from suspopt.model.kinematic_sweeps import (
     SweepSolvers,
     _continuation,
     ackermann,
@@ -284,7 +284,7 @@ def test_cli_bad_sweep_options(tmp_path, capsys, options, message):
 
 
 def test_the_rack_and_roll_sweeps_have_defaults(problem):
-    from suspopt.travel import DEFAULT_RACK_MM, DEFAULT_ROLL_DEG
+    from suspopt.model.kinematic_sweeps import DEFAULT_RACK_MM, DEFAULT_ROLL_DEG
 
     rack = steering_sweep(problem)  # no grid given: +-40 mm in 2 mm steps
     assert rack["converged"].all() and rack["rack_travel_mm"].max() == DEFAULT_RACK_MM

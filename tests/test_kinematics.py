@@ -5,8 +5,8 @@ import itertools
 import numpy as np
 import pytest
 
-from suspopt.axle import AxleGraph
-from suspopt.hardpoints import HARDPOINTS
+from suspopt.corners.hardpoints import HARDPOINTS
+from suspopt.model.axle import AxleGraph
 
 KNUCKLE = ("h3", "h5", "h6", "h8")
 

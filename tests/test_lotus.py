@@ -21,7 +21,7 @@ from dataclasses import replace
 import pytest
 
 from suspopt import load_problem
-from suspopt.travel import travel_curves
+from suspopt.model.kinematic_sweeps import travel_curves
 
 HALF_UNIT = {2: 0.0051, 3: 0.00051, 4: 0.000051}  # half a printed unit (0.01, 0.001, 0.0001), + round-off
 

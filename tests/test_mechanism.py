@@ -5,9 +5,9 @@ import pytest
 
 from suspopt import ProblemError, evaluate
 from suspopt.cli import main
-from suspopt.hardpoints import flat_m
-from suspopt.mechanism import mechanism_faults
-from suspopt.performance import evaluate_batch
+from suspopt.corners.hardpoints import flat_m
+from suspopt.corners.mechanism import mechanism_faults
+from suspopt.model.performance import evaluate_batch
 
 
 def _move_to(problem, point, target):

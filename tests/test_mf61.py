@@ -24,10 +24,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from suspopt import maths
 from suspopt.cli import main
-from suspopt.mf61 import aligning_moment, lateral_force, steady_state
-from suspopt.tir import read_tir
+from suspopt.core import maths
+from suspopt.tyres.mf61 import aligning_moment, lateral_force, steady_state
+from suspopt.tyres.tir import read_tir
 
 TYRES = Path(__file__).resolve().parents[1] / "suspopt" / "data" / "tyres"
 BOOK = TYRES / "PacejkaBook_Defaults.tir"

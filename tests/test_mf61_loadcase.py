@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 import suspopt
-from suspopt.engine import engine_for
-from suspopt.hardpoints import flat_m
+from suspopt.corners.hardpoints import flat_m
+from suspopt.model.engine import engine_for
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -6,8 +6,8 @@ import pytest
 
 from suspopt import ProblemError, evaluate
 from suspopt.cli import main
-from suspopt.inverse import targets_from_dict
-from suspopt.pareto import pareto, parse_objectives
+from suspopt.studies.optimise.inverse import targets_from_dict
+from suspopt.studies.optimise.pareto import pareto, parse_objectives
 
 OBJECTIVES = "max_rack_force_N:min,on_centre_rate_N_per_deg:max"
 # three free offsets, the other five held: a random cloud of 1500 designs covers a 3-D space well
@@ -74,8 +74,8 @@ def test_points_are_the_forward_model(result, problem):
 
 def test_a_failed_point_is_flagged_never_a_number(problem):
     """A point whose design the forward model cannot evaluate: flagged, its quantities NaN."""
-    from suspopt.inverse import QUANTITIES
-    from suspopt.pareto import _Front, _row, front_targets
+    from suspopt.model.performance import QUANTITIES
+    from suspopt.studies.optimise.pareto import _Front, _row, front_targets
 
     front = _Front(problem, parse_objectives(OBJECTIVES), front_targets(problem, None), "iso", 50)
     n = len(front.nlp.names)
@@ -146,13 +146,13 @@ def test_a_scatter_requirement_is_refused_by_name(capsys):
 
 def test_a_targets_file_on_a_double_wishbone_takes_its_design_space():
     from suspopt import load_problem
-    from suspopt.hardpoints import DEFAULT_FACTORS
-    from suspopt.pareto import front_targets
+    from suspopt.corners.hardpoints import default_factors
+    from suspopt.studies.optimise.pareto import front_targets
 
     dw = load_problem("problems/lotus_double_wishbone.toml")
     t = targets_from_dict({"constraints": {"kpi_deg": {"min": 5.0}}}, require_targets=False)  # no space
     front = front_targets(dw, t)
-    assert sorted(front.design_space) == sorted(DEFAULT_FACTORS["double_wishbone"])
+    assert sorted(front.design_space) == sorted(default_factors("double_wishbone"))
     assert [c.name for c in front.constraints] == ["kpi_deg"]
     named = targets_from_dict({"targets": {"kpi_deg": {"min": 5.0}}, "design_space": {"h3_dx_mm": [-5, 5]}})
     with pytest.raises(ProblemError, match="h3"):  # a McPherson point named on purpose is refused

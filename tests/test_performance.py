@@ -5,7 +5,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 from suspopt import evaluate
-from suspopt.loadcase import slip_angle_deg
+from suspopt.loadcases.steady_turn import slip_angle_deg
 
 
 @pytest.fixture(scope="module")

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from suspopt.loadcase import G, slip_angle_deg
-from suspopt.tyre import lateral_force
+from suspopt.loadcases.steady_turn import G, slip_angle_deg
+from suspopt.tyres.pacejka87 import lateral_force
 
 
 def test_rack_force_exactly_zero_straight_ahead(engine, hp):
@@ -93,7 +93,7 @@ def test_ay_derivative_by_ad_matches_central_differences(engine, hp):
 
 
 def test_hardpoint_derivatives_by_ad_match_central_differences(graph, hp, engine, col):
-    from suspopt import maths as m
+    from suspopt.core import maths as m
 
     ay = 6.0
     alpha0 = float(engine.slip.start(ay))
@@ -111,7 +111,7 @@ def test_hardpoint_derivatives_by_ad_match_central_differences(graph, hp, engine
 
 def test_rack_velocity_by_ift_matches_differences_of_the_kinematics(graph, hp, col):
     """The pose rate per unit rack travel (implicit function theorem) against re-solving."""
-    from suspopt import maths as m
+    from suspopt.core import maths as m
 
     y0 = col(graph.design_guess(hp))
     h = 1e-6

@@ -134,12 +134,12 @@ def test_the_check_catches_a_halved_aligning_moment(problem, monkeypatch):
     the closed form by half: the mutation is made in suspopt's graph, rebuilt for it."""
     import sys
 
-    import suspopt.loadcase
+    import suspopt.loadcases.steady_turn as steady_turn
 
-    original = suspopt.loadcase.aligning_moment
-    monkeypatch.setattr(suspopt.loadcase, "aligning_moment", lambda *args: 0.5 * original(*args))
+    original = steady_turn.aligning_moment
+    monkeypatch.setattr(steady_turn, "aligning_moment", lambda *args: 0.5 * original(*args))
     # an empty engine cache for this test, so the graph is built again, with the mutation
-    monkeypatch.setattr(sys.modules["suspopt.engine"], "_ENGINES", {})
+    monkeypatch.setattr(sys.modules["suspopt.model.engine"], "_ENGINES", {})
     special = special_case(problem, **GEOMETRIES["skewed_rod"])
     curve = suspopt.evaluate(special).curve
     psi_s = steer_rate_by_hand(special.hardpoints_mm)

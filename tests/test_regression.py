@@ -4,8 +4,8 @@ import numpy as np
 import pandas as pd
 import statsmodels.api as sm
 
-from suspopt.regression import backward_elimination, design_matrix, ols, r2_class, vif
-from suspopt.sensitivity import global_indices
+from suspopt.statistics.regression import backward_elimination, design_matrix, ols, r2_class, vif
+from suspopt.studies.sensitivity import global_indices
 
 
 def _orthogonal_to(v, others):

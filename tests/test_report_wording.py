@@ -8,11 +8,11 @@ import pandas as pd
 import pytest
 from analysis_tables import synthetic_table
 
-from suspopt.analysis import analyze, thesis_design_range
-from suspopt.designs import make_design
 from suspopt.errors import ProblemError
-from suspopt.regression import vif
-from suspopt.report import write_report
+from suspopt.report.analysis import write_report
+from suspopt.statistics.analysis import analyze, thesis_design_range
+from suspopt.statistics.regression import vif
+from suspopt.studies.designs import make_design
 
 
 def _report(a, tmp_path) -> str:
@@ -223,7 +223,7 @@ def test_the_thesis_design_is_recognised_from_the_table():
 
 
 def test_thesis512_is_compared_with_table_5_4(problem, tmp_path):
-    from suspopt.sweeps import sweep
+    from suspopt.studies.sweep.run import sweep
 
     df = sweep(problem, "thesis512")
     one = ["max_rack_force_N"]
@@ -240,7 +240,7 @@ def test_thesis512_is_compared_with_table_5_4(problem, tmp_path):
 
 
 def test_other_designs_are_not_compared_with_table_5_4(problem, tmp_path):
-    from suspopt.sweeps import sweep
+    from suspopt.studies.sweep.run import sweep
 
     df = sweep(problem, "lhs", samples=40, seed=4)
     one = ["max_rack_force_N"]

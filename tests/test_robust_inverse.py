@@ -18,10 +18,10 @@ import pandas as pd
 import pytest
 
 from suspopt.cli import main
+from suspopt.corners.hardpoints import offsets_of
 from suspopt.errors import ProblemError
-from suspopt.hardpoints import offsets_of
-from suspopt.inverse import _Nlp, inverse, load_targets, targets_from_dict
-from suspopt.tolerance import evaluate_offsets, load_tolerances
+from suspopt.studies.optimise.inverse import _Nlp, inverse, load_targets, targets_from_dict
+from suspopt.studies.tolerance import evaluate_offsets, load_tolerances
 
 ROOT = Path(__file__).resolve().parents[1]
 TOLERANCES = ROOT / "problems" / "tolerances_example.toml"
@@ -233,7 +233,7 @@ def test_scatter_requirement_needs_tolerances(problem, tmp_path, capsys, monkeyp
     with pytest.raises(ProblemError) as err:
         inverse(problem, load_targets(path))
     assert str(err.value) == want
-    monkeypatch.setattr(importlib.import_module("suspopt.inverse"), "inverse", refuse)
+    monkeypatch.setattr(importlib.import_module("suspopt.studies.optimise.inverse"), "inverse", refuse)
     assert main(["inverse", "--targets", str(path), "--out", str(tmp_path / "o")]) == 2
     assert capsys.readouterr().err == f"error: {want}\n"
     for n, why in (("1", "one sample has no standard deviation; give 0 or at least 2, got 1"),

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from suspopt import evaluate
-from suspopt import maths as m
-from suspopt.hardpoints import ALL_OFFSETS
-from suspopt.performance import PERFORMANCE, evaluate_batch, spp_function
-from suspopt.sensitivity import local_sensitivities
+from suspopt.core import maths as m
+from suspopt.corners.hardpoints import ALL_OFFSETS
+from suspopt.model.performance import PERFORMANCE, evaluate_batch, spp_function
+from suspopt.studies.sensitivity import local_sensitivities
 
 
 @pytest.fixture(scope="module")

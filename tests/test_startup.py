@@ -37,25 +37,30 @@ print(sorted(suspopt.__all__) == sorted(set(suspopt.__all__)))
 print(all(n in dir(suspopt) for n in suspopt.__all__))
 for n in suspopt.__all__:
     getattr(suspopt, n)
-import suspopt.evaluate, suspopt.inverse
+import suspopt.model.evaluate, suspopt.studies.optimise.inverse
 print(callable(suspopt.evaluate), callable(suspopt.inverse))
 from suspopt import ProblemError, evaluate, sweep
 print(evaluate.__module__, sweep.__module__, issubclass(ProblemError, ValueError))
 """
     printed = loaded_after(code)["printed"]
-    assert printed == ["0.1.0", "True", "True", "True True", "suspopt.evaluate suspopt.sweeps True"]
+    modules = "suspopt.model.evaluate suspopt.studies.sweep.run True"
+    assert printed == ["0.1.0", "True", "True", "True True", modules]
 
 
 def test_a_function_keeps_its_name_when_its_module_is_imported_first():
-    # sweeps imports the module suspopt.evaluate before anyone asks for the function suspopt.evaluate
-    code = "import suspopt.sweeps, suspopt.inverse, suspopt\nprint(suspopt.evaluate, suspopt.inverse)"
+    # the sweep imports the module suspopt.model.evaluate before anyone asks for suspopt.evaluate
+    code = "import suspopt.studies.sweep.run, suspopt.studies.optimise.inverse, suspopt\n"
+    code += "print(suspopt.evaluate, suspopt.inverse)"
     printed = loaded_after(code)["printed"][0]
     assert printed.startswith("<function evaluate at ") and "<function inverse at " in printed
 
 
-def test_submodules_are_attributes_as_before():
-    code = "import suspopt\nprint(suspopt.sweeps.hardpoint_rows.__name__, suspopt.maths.__name__)"
-    assert loaded_after(code)["printed"] == ["hardpoint_rows suspopt.maths"]
+def test_the_old_paths_the_readme_documents_still_work():
+    code = (
+        "import suspopt\nfrom suspopt._version import MODEL_VERSION\n"
+        "print(suspopt.version.MODEL_VERSION == MODEL_VERSION, suspopt.figure_process.FigureProcess)"
+    )
+    assert loaded_after(code)["printed"] == ["True <class 'suspopt.figures.process.FigureProcess'>"]
 
 
 def test_unknown_names_are_attribute_errors():
@@ -68,7 +73,7 @@ def test_unknown_names_are_attribute_errors():
 def test_figures_do_not_use_pyplot(tmp_path):
     code = f"""
 import numpy as np
-from suspopt.plots import sweep_figures
+from suspopt.figures.curves import sweep_figures
 ay = np.tile(np.linspace(0, 8, 5), (2, 1))
 paths = sweep_figures({str(tmp_path)!r}, ay, ay / 2, ay * [[100], [120]], [3.0, 3.5], [1800.0, 1900.0])
 print(len(paths))

@@ -11,12 +11,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import suspopt.sweeps as sweep_module
+import suspopt.studies.sweep.run as sweep_module
 from suspopt import evaluate
-from suspopt.analysis import THESIS_TABLE_5_4
 from suspopt.cli import main
-from suspopt.hardpoints import THESIS_FACTORS
-from suspopt.sweeps import sweep
+from suspopt.corners.hardpoints import THESIS_FACTORS
+from suspopt.statistics.analysis import THESIS_TABLE_5_4
+from suspopt.studies.sweep.run import sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 SDF = ["kpi_deg", "castor_deg", "scrub_radius_mm", "kingpin_offset_wc_mm", "castor_trail_mm",
@@ -50,7 +50,7 @@ def test_thesis512_files(thesis512):
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["rows"] == 512 and manifest["converged"] == 512 and manifest["failed"] == 0
     assert manifest["design"] == "thesis512" and "casadi" in manifest["versions"]
-    from suspopt.version import MODEL_VERSION
+    from suspopt._version import MODEL_VERSION
 
     plan = json.loads((out / "plan.json").read_text())
     assert plan["model_version"] == manifest["model_version"] == MODEL_VERSION

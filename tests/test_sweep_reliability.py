@@ -14,10 +14,10 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-import suspopt.sweeps as sweep_module
+import suspopt.studies.sweep.run as sweep_module
 from suspopt.cli import main
 from suspopt.errors import ProblemError
-from suspopt.sweeps import SweepInterrupted, sweep
+from suspopt.studies.sweep.run import SweepInterrupted, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = dict(design="lhs", samples=24, range_mm=15, seed=1, chunk_size=8)  # three chunks
@@ -37,7 +37,7 @@ def _counting(monkeypatch):
 
 def test_failed_configurations_are_flagged_in_the_curves(tmp_path, problem, monkeypatch):
     # the reproduction: +-300 mm on four offsets breaks some geometries
-    import suspopt.plots as plots  # _figures imports it when it runs: patched where it lives
+    import suspopt.figures.curves as plots  # _figures imports it when it runs: patched where it lives
 
     captured = {}
 

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from suspopt.errors import ProblemError
-from suspopt.mf61 import steady_state
-from suspopt.tir import LATERAL_MODEL_KEYS, SCALING_DEFAULTS, parse_tir, read_tir
+from suspopt.tyres.mf61 import steady_state
+from suspopt.tyres.tir import LATERAL_MODEL_KEYS, SCALING_DEFAULTS, parse_tir, read_tir
 
 TYRES = Path(__file__).resolve().parents[1] / "suspopt" / "data" / "tyres"
 BOOK = TYRES / "PacejkaBook_Defaults.tir"

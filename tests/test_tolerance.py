@@ -8,8 +8,8 @@ import pytest
 
 from suspopt import ProblemError, load_problem
 from suspopt.cli import main
-from suspopt.hardpoints import ALL_OFFSETS, offsets_of
-from suspopt.tolerance import (
+from suspopt.corners.hardpoints import ALL_OFFSETS, offsets_of
+from suspopt.studies.tolerance import (
     QUANTITIES,
     as_tolerances,
     evaluate_offsets,
@@ -45,10 +45,10 @@ def test_example_file_reads(tmp_path):
 @pytest.mark.parametrize(
     ("table", "message"),
     [
-        ({"h9": 0.3}, "t.toml: tolerances.h9: 'h9' is not a point of this mcpherson corner"),
+        ({"h9": 0.3}, "t.toml: tolerances.h9: 'h9' is not a point of this McPherson corner"),
         (
             {"h3_dw_mm": 0.3},
-            "t.toml: tolerances.h3_dw_mm: 'h3_dw_mm' is not a point of this mcpherson corner",
+            "t.toml: tolerances.h3_dw_mm: 'h3_dw_mm' is not a point of this McPherson corner",
         ),
         ({"lower_ball_joint": 0.3}, "t.toml: tolerances.lower_ball_joint: 'lower_ball_joint' is not a point"),
         ({"h3": -0.1}, "t.toml: tolerances.h3: a standard deviation cannot be negative, got -0.1 mm"),
@@ -101,11 +101,11 @@ def lin(problem):
 
 def test_linearisation_is_at_the_forward_model(lin, problem):
     from suspopt import evaluate
-    from suspopt import maths as m
-    from suspopt.engine import engine_for
-    from suspopt.hardpoints import flat_m
-    from suspopt.targets import QUANTITIES
-    from suspopt.tolerance import _chain
+    from suspopt.core import maths as m
+    from suspopt.corners.hardpoints import flat_m
+    from suspopt.model.engine import engine_for
+    from suspopt.studies.optimise.targets import QUANTITIES
+    from suspopt.studies.tolerance import _chain
 
     assert lin.agree and not lin.at_end
     fwd = evaluate(problem)

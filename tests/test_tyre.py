@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from pacejka87_reference import magic_formula
 
-from suspopt.tyre import aligning_moment, lateral_force
+from suspopt.tyres.pacejka87 import aligning_moment, lateral_force
 
 
 @pytest.mark.parametrize("fz", [2.0, 4.0, 6.0])

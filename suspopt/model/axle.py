@@ -1,0 +1,340 @@
+"""The differentiable graph: hardpoints and ay -> roll, wheel travel, tyre loads, rack force.
+
+One :class:`AxleGraph` per problem (vehicle, tyre, loaded radius, static wheel angles); the
+hardpoints are an input, so the same compiled graph serves every configuration of a sweep and
+the inverse design.
+
+Rack force (docs/model.md §5): the tyre loads on each wheel act at its contact point P, in the
+ground frame rolled with the body: lateral force Fy toward the turn centre along the ground,
+vertical force Fz along the ground normal n, aligning moment Mz about n. Their generalised force
+on the rack travel s, at fixed strut length, is Q = sum (F . v_s + M . w_s), with v_s the velocity
+of the knuckle's material point at P and w_s the knuckle's angular velocity per unit rack travel,
+both by the implicit function theorem on the closure equations. The reported rack force is
+-sign(steer per +s) Q: positive when it pushes the rack to steer out of the turn (centring).
+
+The right corner is evaluated as the mirror image of the left one: mirrored, its ground rolls by
+-phi, its rack travel is -s and its loads are mirrored, which makes Q exactly 0 at ay = 0.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cached_property
+
+from suspopt import corners
+from suspopt.core import maths as m
+from suspopt.corners.base import (
+    POSE_SIZE,
+    STATE_SIZE,
+    angular_velocity,
+    ground_inboard,
+    ground_normal,
+    pose_origin,
+    pose_quaternion,
+    state_pose,
+    state_strut_length,
+)  # fmt: skip
+from suspopt.loadcases.steady_turn import G, axle_lateral_force_n, vertical_loads_n, wheel_loads
+
+TOL_M = 1e-12  # Newton stopping tolerance on the residual's inf-norm [m]: well below round-off of mm
+ACCEPT_M = 1e-9  # a solution whose residual exceeds this is reported as failed [m] (1 nm)
+MAX_ITER = 60  # Newton iterations; a converging solve needs fewer than 10
+SLIP_TOL = 1e-14  # slip residual, in units of the axle weight m g: round-off level
+
+POINT = m.Layout(
+    "rack_force_N", "rack_force_moment_N", "slip_deg", "travel_inner_mm", "travel_outer_mm",
+    "fz_inner_N", "fz_outer_N", "fy_inner_N", "fy_outer_N", "mz_inner_Nm", "mz_outer_Nm",
+    "strut_inner_mm", "strut_outer_mm", "residual", "inclination_inner_deg", "inclination_outer_deg",
+    "slip_residual",
+)  # fmt: skip
+POINT_OUTPUTS = POINT.names
+# the rack force at one ay, its derivative in ay and the point's residual: what locating the
+# maximum needs (one formulation for the batch search, the nested rootfinder, the inverse NLP
+# and the local sensitivities)
+MAX_CONDITION = m.Layout("rack_force_N", "slope_N_per_mps2", "slip_deg", "residual")
+CORNER = m.Layout("q_work_N", "q_moment_N", "steer_rate_rad_per_m", "travel_m", "residual")
+
+
+class AxleGraph:
+    """CasADi functions of one problem; hardpoints ``hp`` (n_hp = 3 x points, m) are an input everywhere."""
+
+    def __init__(self, problem, side: str = "left"):
+        v = problem.vehicle
+        self.problem = problem
+        self.mass_kg = v.front_axle_mass_kg
+        self.loaded_radius_m = v.loaded_radius_mm * 1e-3
+        self.roll_per_mps2 = math.radians(v.roll_gradient_deg_per_g) / G
+        kind = corners.get(problem.suspension).corner
+        self.n_hp = kind.n_coordinates
+        hp = m.sym("hp", self.n_hp)
+        self.hp = hp
+        # the right corner (used only to check the mirror construction) is built from the
+        # mirrored hardpoints; its loads are then given in its own inboard/up directions
+        self.inboard = 1.0 if side == "left" else -1.0
+        corner_hp = hp if side == "left" else hp * m.DM([1, -1, 1] * (self.n_hp // 3))
+        self.corner = kind.build(
+            corner_hp, self.loaded_radius_m, math.radians(problem.static_camber_deg),
+            math.radians(problem.static_toe_deg), outboard=-self.inboard,
+        )  # fmt: skip
+        c = self.corner
+        design_contact = c.contact_point(c.design_pose(), m.vertcat(0, 0, 1))
+        self.ground_z = design_contact[2]
+        self.roll_centre_z = c.design_roll_centre_z(design_contact)
+        self.design_guess = m.Function(
+            "design_guess", [hp], [m.vertcat(c.design_pose(), c.design_coordinate)]
+        )
+
+    # -- kinematics ---------------------------------------------------------------------------
+
+    def ground_residual(self, x, roll, rc_z=None):
+        """Distance of the contact point from the ground rolled by ``roll`` about the body point
+        (y 0, z ``rc_z``), default the design roll centre [m]."""
+        rc_z = self.roll_centre_z if rc_z is None else rc_z
+        n = ground_normal(roll)
+        p = self.corner.contact_point(x, n)
+        return -m.sin(roll) * p[1] + m.cos(roll) * (p[2] - rc_z) - (self.ground_z - rc_z)
+
+    @cached_property
+    def kinematics(self):
+        """(hp, strut_length, rack_travel, x0) -> pose x; strut length and rack travel in m."""
+        x, ls = m.sym("x", POSE_SIZE), m.sym("ls", 2)
+        g = m.Function("kin_g", [x, ls, self.hp], [self.corner.residual(x, ls[0], ls[1])])
+        rf = m.rootfinder("kin", g, tol=TOL_M, max_iter=MAX_ITER)
+        x0, hpm = m.msym("x0", POSE_SIZE), m.msym("hp", self.n_hp)
+        length, travel = m.msym("L"), m.msym("s")
+        sol = rf(x0, m.vertcat(length, travel), hpm)
+        return m.Function("kinematics", [hpm, length, travel, x0], [sol])
+
+    @cached_property
+    def travel_solver(self):
+        """(hp, wheel_travel, rack_travel, y0) -> (x, L): wheel-centre travel imposed [m]."""
+        y, p = m.sym("y", STATE_SIZE), m.sym("p", 2)
+        x, ls = state_pose(y), state_strut_length(y)
+        res = m.vertcat(
+            self.corner.residual(x, ls, p[1]),
+            self.corner.wheel_centre(x)[2] - self.corner.points[self.corner.WHEEL_CENTRE][2] - p[0],
+        )
+        g = m.Function("travel_g", [y, p, self.hp], [res])
+        rf = m.rootfinder("travel", g, tol=TOL_M, max_iter=MAX_ITER)
+        y0, hpm = m.msym("y0", STATE_SIZE), m.msym("hp", self.n_hp)
+        wheel, rack = m.msym("z"), m.msym("s")
+        sol = rf(y0, m.vertcat(wheel, rack), hpm)
+        return m.Function("travel_solver", [hpm, wheel, rack, y0], [sol])
+
+    @cached_property
+    def pose_points(self):
+        """(hp, x) -> the corner's moved points by role, ground z up [m].
+
+        Outputs are named: the moved knuckle points under their hardpoint names, ``axis_lower``
+        and ``axis_upper`` (the steering axis), ``wheel_centre``, ``outer_track_rod``, ``axle``
+        (the outboard spin axis), ``contact`` and ``roll_centre_z``; call
+        :meth:`pose_point_values` to get them as a dict.
+        """
+        x = m.sym("x", POSE_SIZE)
+        c = self.corner
+        p = c.knuckle_points(x)
+        p["axis_lower"], p["axis_upper"] = c.steering_axis(x)
+        p["wheel_centre"], p["outer_track_rod"] = c.wheel_centre(x), c.outer_track_rod(x)
+        p["contact"] = c.contact_point(x, m.vertcat(0, 0, 1))
+        p["roll_centre_z"] = c.roll_centre_z(x, p["contact"])
+        names = list(p)
+        return m.Function("pose_points", [self.hp, x], [p[k] for k in names], ["hp", "x"], names)
+
+    def pose_point_values(self, hp, x) -> dict:
+        """Moved knuckle points, spin axis and contact point of pose x, by name (numbers) [m]."""
+        out = self.pose_points.call({"hp": hp, "x": x})
+        return {k: m.to_numpy(v).ravel() for k, v in out.items()}
+
+    @cached_property
+    def closure_residual(self):
+        """(hp, x, strut_length, rack_travel) -> the seven closure residuals [m]."""
+        x, ls = m.sym("x", POSE_SIZE), m.sym("ls", 2)
+        return m.Function("closure", [self.hp, x, ls[0], ls[1]], [self.corner.residual(x, ls[0], ls[1])])
+
+    @cached_property
+    def roll_solver(self):
+        """(hp, roll, y0) -> (x, L): the pose whose contact point lies on the rolled ground."""
+        y, roll = m.sym("y", STATE_SIZE), m.sym("roll")
+        x = state_pose(y)
+        res = m.vertcat(self.corner.residual(x, state_strut_length(y), 0), self.ground_residual(x, roll))
+        g = m.Function("roll_g", [y, roll, self.hp], [res])
+        return m.rootfinder("roll", g, tol=TOL_M, max_iter=MAX_ITER)
+
+    # -- rack force of one corner --------------------------------------------------------------
+
+    @cached_property
+    def corner_loads(self):
+        """(hp, y, roll, loads) -> the CORNER outputs, by name.
+
+        ``loads`` = [Fy toward the inboard side along the ground, Fz along the ground normal, Mz
+        about it] [N, N m]. ``q_work_N`` is the generalised force on the rack travel by virtual
+        work, ``q_moment_N`` the same by the moment about the steering axis over the track-rod
+        lever arm (the cross-check), ``steer_rate_rad_per_m`` the yaw rate per unit rack travel,
+        ``travel_m`` the wheel-centre travel.
+        """
+        c = self.corner
+        y, roll, loads, s = m.sym("y", STATE_SIZE), m.sym("roll"), m.sym("loads", 3), m.sym("s")
+        x, ls = state_pose(y), state_strut_length(y)
+        closure = c.residual(x, ls, s)
+        x_s = -m.solve(m.jacobian(closure, x), m.jacobian(closure, s))
+        x_s = m.substitute(x_s, s, 0)
+        n = ground_normal(roll)
+        if self.problem.tyre_file is None:  # the thesis' loads act along the body's lateral
+            lat = ground_inboard(roll, self.inboard)
+        else:  # ISO-W: the lateral force acts along the wheel's own y_W, on the ground
+            a = c.spin_axis(x)
+            lat = -m.unit(a - m.dot(a, n) * n)
+        contact = c.contact_point(x, n)
+        om = pose_origin(x)
+        omega = angular_velocity(pose_quaternion(x), pose_quaternion(x_s))
+        v_contact = pose_origin(x_s) + m.cross(omega, contact - om)
+        force = loads[0] * lat + loads[1] * n
+        moment = loads[2] * n
+        q_work = m.dot(force, v_contact) + m.dot(moment, omega)
+        # second method: moments about the steering axis, track-rod lever arm
+        lower, upper = c.steering_axis(x)
+        axis = m.unit(upper - lower)
+        m_axis = m.dot(axis, m.cross(contact - lower, force) + moment)
+        outer = c.outer_track_rod(x)
+        rod = m.unit(outer - c.inner_track_rod(0))
+        q_moment = m_axis * rod[1] / m.dot(rod, m.cross(axis, outer - lower))
+        residual = m.norm_inf(m.vertcat(m.substitute(closure, s, 0), self.ground_residual(x, roll)))
+        travel = c.wheel_centre(x)[2] - c.points[c.WHEEL_CENTRE][2]
+        values = {"q_work_N": q_work, "q_moment_N": q_moment, "steer_rate_rad_per_m": omega[2],
+                  "travel_m": travel, "residual": residual}  # fmt: skip
+        return m.Function(
+            "corner_loads", [self.hp, y, roll, loads], [values[k] for k in CORNER],
+            ["hp", "y", "roll", "loads"], list(CORNER),
+        )  # fmt: skip
+
+    def corner_values(self, hp, y, roll, loads) -> dict:
+        """:attr:`corner_loads` called by name: a dict of the CORNER outputs."""
+        return self.corner_loads.call({"hp": hp, "y": y, "roll": roll, "loads": loads})
+
+    @cached_property
+    def inclination(self):
+        """(hp, y, roll) -> the wheel's inclination to the rolled ground, asin(a . n) [rad].
+
+        ``a`` is the corner's outboard spin axis: positive when the wheel top leans inboard,
+        which is the ISO-W inclination of a left wheel (docs/model.md §4.2).
+        """
+        y, roll = m.sym("y", STATE_SIZE), m.sym("roll")
+        gamma = m.asin(m.dot(self.corner.spin_axis(state_pose(y)), ground_normal(roll)))
+        return m.Function("inclination", [self.hp, y, roll], [gamma])
+
+    # -- the axle at one lateral acceleration --------------------------------------------------
+
+    @cached_property
+    def slip_solver(self):
+        """(residual, rootfinder) of the common slip angle: both tyres' Fy sum to m ay.
+
+        The parameter is ay, and with an MF 6.1 tyre also the inclinations (inner, outer) [rad].
+        """
+        alpha, ay, gammas = m.sym("alpha"), m.sym("ay"), m.sym("gammas", 2)
+        if self.problem.tyre_file is None:
+            fy, p = axle_lateral_force_n(self.problem, ay, alpha, m), ay
+        else:
+            fy = axle_lateral_force_n(self.problem, ay, alpha, m, (gammas[0], gammas[1]))
+            p = m.vertcat(ay, gammas)
+        g = m.Function("slip_g", [alpha, p], [(fy - self.mass_kg * ay) / (self.mass_kg * G)])
+        return g, m.rootfinder("slip", g, tol=SLIP_TOL, max_iter=MAX_ITER)
+
+    @cached_property
+    def point(self):
+        """(hp [n_hp, m], ay [m/s²], alpha0 [deg]) -> the POINT column (read it with POINT.index)."""
+        hp, ay, alpha0 = m.msym("hp", self.n_hp), m.msym("ay"), m.msym("alpha0")
+        return m.Function(
+            "axle_point", [hp, ay, alpha0], [POINT.stack(self.point_expression(hp, ay, alpha0))]
+        )
+
+    def point_expression(self, hp, ay, alpha0) -> dict:
+        """The axle at one lateral acceleration, symbolic: a dict of the POINT quantities.
+
+        ``alpha0`` is the slip angle Newton starts from: at or below the root (see
+        :meth:`suspopt.loadcase.SlipTable.start`).
+        """
+        prob = self.problem
+        slip_g, slip_rf = self.slip_solver
+        roll = self.roll_per_mps2 * ay
+        y0 = self.design_guess(hp)
+        y_in = self.roll_solver(y0, roll, hp)
+        y_out = self.roll_solver(y0, -roll, hp)
+        # the outer wheel is the mirror image: its ISO-W inclination is minus its corner's
+        gamma_in, gamma_out = self.inclination(hp, y_in, roll), -self.inclination(hp, y_out, -roll)
+        fz_in, fz_out = vertical_loads_n(prob, ay)
+        # the inclinations the tyre feels: none for the Pacejka '87 tables (they take no camber)
+        felt = prob.tyre_file is not None and prob.tyre_inclination == "kinematics"
+        tyre_in, tyre_out = (gamma_in, gamma_out) if felt else (0.0, 0.0)
+        slip_p = ay if prob.tyre_file is None else m.vertcat(ay, tyre_in, tyre_out)
+        alpha = slip_rf(alpha0, slip_p)
+        slip_residual = m.fabs(slip_g(alpha, slip_p))
+        fy_in, mz_in = wheel_loads(prob, fz_in, alpha, tyre_in, "inner", m)
+        fy_out, mz_out = wheel_loads(prob, fz_out, alpha, tyre_out, "outer", m)
+        # inner = left: Fy toward the turn centre is outboard (-y); mirrored outer: inboard
+        c_in = self.corner_values(hp, y_in, roll, m.vertcat(-fy_in, fz_in, mz_in))
+        c_out = self.corner_values(hp, y_out, -roll, m.vertcat(fy_out, fz_out, -mz_out))
+        steer = m.sign(c_in["steer_rate_rad_per_m"])
+        return {
+            "rack_force_N": -steer * (c_in["q_work_N"] - c_out["q_work_N"]),
+            "rack_force_moment_N": -steer * (c_in["q_moment_N"] - c_out["q_moment_N"]),
+            "slip_deg": alpha,
+            "travel_inner_mm": 1e3 * c_in["travel_m"],
+            "travel_outer_mm": 1e3 * c_out["travel_m"],
+            "fz_inner_N": fz_in, "fz_outer_N": fz_out, "fy_inner_N": fy_in, "fy_outer_N": fy_out,
+            "mz_inner_Nm": mz_in, "mz_outer_Nm": mz_out,
+            "strut_inner_mm": 1e3 * state_strut_length(y_in),
+            "strut_outer_mm": 1e3 * state_strut_length(y_out),
+            # a sum, not fmax: fmax would hide a NaN from one wheel behind the other's number
+            "residual": c_in["residual"] + c_out["residual"] + slip_residual,
+            "inclination_inner_deg": gamma_in * (180.0 / math.pi),
+            "inclination_outer_deg": gamma_out * (180.0 / math.pi),
+            "slip_residual": slip_residual,  # in units of the axle weight m g
+        }  # fmt: skip
+
+    @cached_property
+    def max_condition(self):
+        """(hp, ay, alpha0) -> the MAX_CONDITION column: F, dF/day by AD, slip, residual.
+
+        The one formulation of the rack-force maximum (dF/day = 0) that every caller uses: the
+        batch search of :mod:`suspopt.performance`, the nested rootfinder of the performance
+        function, the inverse NLP's stationarity condition and the local sensitivities.
+        """
+        hp, ay, alpha0 = m.msym("hp", self.n_hp), m.msym("ay"), m.msym("alpha0")
+        out = self.point_expression(hp, ay, alpha0)  # inline, so AD differentiates only F
+        force = out["rack_force_N"]
+        values = {"rack_force_N": force, "slope_N_per_mps2": m.jacobian(force, ay),
+                  "slip_deg": out["slip_deg"], "residual": out["residual"]}  # fmt: skip
+        return m.Function("axle_slope", [hp, ay, alpha0], [MAX_CONDITION.stack(values)])
+
+
+def design_factor_expressions(graph: AxleGraph, convention: str):
+    """Design factors of the configuration ``graph.hp`` in DESIGN_FACTORS order [mm, deg]."""
+    from suspopt.core.geometry import DESIGN_FACTORS, distance_to_line, steering_axis_factors, wheel_angles
+
+    c = graph.corner
+    lower, upper = c.design_steering_axis()
+    values = steering_axis_factors(
+        lower, upper, c.points[c.WHEEL_CENTRE], graph.loaded_radius_m, convention, 1.0
+    )
+    camber, toe = wheel_angles(c.spin_axis(c.design_pose()))
+    deg = 180.0 / math.pi
+    values.update({
+        "camber_deg": deg * camber,
+        "toe_deg": deg * toe,
+        "roll_centre_height_mm": 1e3 * (graph.roll_centre_z - graph.ground_z),
+        "steering_arm_mm": 1e3 * distance_to_line(c.points[c.OUTER_TRACK_ROD], lower, upper),
+    })  # fmt: skip
+    return m.vertcat(*[values[k] for k in DESIGN_FACTORS])
+
+
+def kinematic_gains_function(graph: AxleGraph):
+    """hp -> [camber gain, bump steer] at design [deg per mm of wheel travel], by AD."""
+    from suspopt.core.geometry import wheel_angles
+
+    hp, travel = m.msym("hp", graph.n_hp), m.msym("z")
+    y = graph.travel_solver(hp, travel, 0, graph.design_guess(hp))
+    x = m.sym("x", POSE_SIZE)
+    camber, toe = wheel_angles(graph.corner.spin_axis(x))
+    angles = m.Function("angles", [x, graph.hp], [m.vertcat(camber, toe)])(state_pose(y), hp)
+    gains = m.jacobian(angles, travel) * (180.0 / math.pi) * 1e-3
+    return m.Function("kinematic_gains", [hp, travel], [gains])

@@ -1,0 +1,111 @@
+"""Evaluate one configuration: design factors, rack-force curve and performance parameters."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from suspopt.core.geometry import CONVENTIONS, DESIGN_FACTORS
+from suspopt.corners.hardpoints import flat_m
+from suspopt.errors import ProblemError
+from suspopt.model.engine import engine_for
+from suspopt.model.performance import CURVE_COLUMNS, PERFORMANCE, evaluate_batch, spp_function
+
+__all__ = ["Result", "dense_curve", "engine_for", "evaluate", "performance_function"]
+
+
+def finite_or_none(value) -> float | None:
+    """``value`` as a float, or None where it is missing or not finite (for JSON and result dicts)."""
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+@dataclass
+class Result:
+    """The evaluation of one configuration.
+
+    Attributes
+    ----------
+    design_factors : dict
+        DESIGN_FACTORS names -> values [mm, deg].
+    performance : dict
+        PERFORMANCE names -> values; ``None`` where the evaluation failed.
+    curve : pandas.DataFrame
+        One row per grid ay: slip, rack force, per-wheel travel, strut length and loads, and
+        ``converged`` per point (a point that failed is NaN there).
+    converged : bool
+    error : str
+        Empty when converged; otherwise the cause.
+    """
+
+    design_factors: dict
+    performance: dict
+    curve: pd.DataFrame
+    converged: bool
+    error: str = ""
+    offsets: dict = field(default_factory=dict)
+    convention: str = "iso"
+
+    def to_dict(self) -> dict:
+        return {
+            "design_factors": dict(self.design_factors),
+            "performance": dict(self.performance),
+            "converged": bool(self.converged),
+            "error": self.error,
+        }
+
+
+def evaluate(problem, offsets: dict | None = None, convention: str = "iso") -> Result:
+    """Evaluate a problem, optionally with hardpoint offsets ``{"h3_dz_mm": 10, ...}``.
+
+    A geometry that does not close, a solve that does not converge or an ay beyond the grip
+    limit gives ``converged = False`` and the cause in ``error``; no NaN is returned as a value
+    (failed values are ``None``).
+    """
+    if convention not in CONVENTIONS:
+        raise ProblemError(f"convention: {convention!r} is not one of {', '.join(CONVENTIONS)}")
+    offsets = dict(offsets or {})
+    config = problem.with_offsets(offsets)
+    engine = engine_for(problem)
+    hp = flat_m(config.hardpoints_mm)[None, :]
+    factors = engine.design_factors(hp, convention)[0]
+    batch = evaluate_batch(engine, hp)
+    curve = pd.DataFrame(batch.curves[0], columns=list(CURVE_COLUMNS))
+    curve["converged"] = batch.point_ok[0]
+    return Result(
+        design_factors={k: finite_or_none(v) for k, v in zip(DESIGN_FACTORS, factors, strict=True)},
+        performance={k: finite_or_none(v) for k, v in zip(PERFORMANCE, batch.performance[0], strict=True)},
+        curve=curve,
+        converged=bool(batch.converged[0]),
+        error=batch.errors[0],
+        offsets=offsets,
+        convention=convention,
+    )
+
+
+def dense_curve(problem, offsets: dict | None = None, points: int = 121) -> pd.DataFrame:
+    """Rack force and slip on a fine ay grid, for plots.
+
+    Failed points are dropped; how many is in ``attrs["failed_points"]``, for the figure to say.
+    """
+    engine = engine_for(problem)
+    hp = flat_m(problem.with_offsets(offsets).hardpoints_mm)
+    ay = np.linspace(0.0, min(problem.load_case.ay_max_mps2, engine.slip.grip_limit_mps2), points)
+    batch = engine.points(np.repeat(hp[None, :], points, axis=0), ay)
+    df = pd.DataFrame(
+        {"ay_mps2": ay, "slip_deg": batch.column("slip_deg"), "rack_force_N": batch.column("rack_force_N")}
+    )
+    kept = df[batch.ok].reset_index(drop=True)
+    kept.attrs["failed_points"] = int((~batch.ok).sum())
+    return kept
+
+
+def performance_function(problem):
+    """The chain hardpoints -> performance as one CasADi Function ``(hp [m], ay guess)``.
+
+    Differentiable in the hardpoints and mappable (``.map(n, "thread", k)``); see
+    :func:`suspopt.performance.spp_function`. ``flat_m(problem.hardpoints_mm)`` is the base ``hp``.
+    """
+    return spp_function(engine_for(problem))

@@ -1,0 +1,300 @@
+"""Targets files of the inverse design: what to hit, what to respect, where to search.
+
+A targets file (TOML) has up to three tables. ``[targets]`` names quantities (design factors and
+steering performance parameters, :data:`QUANTITIES`) with a value to hit (``value``, optional
+``weight``) or a range to stay in (``min``/``max``); ``[constraints]`` holds ranges only; and
+``[design_space]`` gives each hardpoint offset the inverse design may move its bounds in mm
+(default: the thesis' eight offsets at +-10 mm). A range may carry a scatter requirement under
+hardpoint tolerances (``sigmas = k``: the band q +- k sigma inside the range; ``sigma_max``).
+Every mistake is one :class:`~suspopt.errors.ProblemError` that names the file and the key.
+:mod:`suspopt.inverse` solves for them; :mod:`suspopt.pareto` reuses them as constraints.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass
+
+from suspopt.corners.hardpoints import ALL_OFFSETS, THESIS_FACTORS, parse_offset_name
+from suspopt.errors import ProblemError
+from suspopt.io.problem import read_toml_file
+from suspopt.model.performance import QUANTITIES
+
+DEFAULT_RANGE_MM = 10.0  # half-width of a design-space offset the file does not bound
+
+
+@dataclass(frozen=True)
+class Target:
+    """One target or constraint; ``sigmas`` and ``sigma_max`` are its scatter requirement.
+
+    ``sigmas = k``: the band q +- k sigma must lie inside [low, high]; ``sigma_max``: the
+    first-order standard deviation of q under the tolerances must not exceed it.
+    """
+
+    name: str
+    value: float | None = None
+    weight: float = 1.0
+    low: float | None = None
+    high: float | None = None
+    sigmas: float | None = None
+    sigma_max: float | None = None
+
+    @property
+    def is_value(self) -> bool:
+        return self.value is not None
+
+    @property
+    def is_robust(self) -> bool:
+        return self.sigmas is not None or self.sigma_max is not None
+
+    @property
+    def has_range(self) -> bool:
+        return self.low is not None or self.high is not None
+
+    @property
+    def scale(self) -> float:
+        ref = self.value if self.is_value else (self.high if self.high is not None else self.low)
+        return max(abs(ref), 1e-3) if ref is not None else 1.0
+
+
+@dataclass(frozen=True)
+class Targets:
+    """Targets, constraints and design space of an inverse design."""
+
+    targets: tuple
+    constraints: tuple
+    design_space: dict  # offset name -> (low_mm, high_mm)
+    source: str = "<memory>"
+    named_space: tuple = ()  # the offsets the file itself names in [design_space]
+
+    @property
+    def robust(self) -> tuple:
+        """The targets and constraints with a scatter requirement (sigmas or sigma_max)."""
+        return tuple(t for t in self.targets + self.constraints if t.is_robust)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _did_you_mean(name: str, choices) -> str:
+    close = difflib.get_close_matches(name, list(choices), n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def _kind(value) -> str:
+    """A TOML value's type in the file's words, for messages."""
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, int | float):
+        return f"the number {value!r}"
+    if isinstance(value, str):
+        return f"the string {value!r}"
+    if isinstance(value, list):
+        return "an array"
+    return type(value).__name__
+
+
+def _table(doc: dict, key: str, what: str) -> dict:
+    value = doc.get(key, {})
+    if not isinstance(value, dict):
+        raise ProblemError(f"{key}: expected a table [{key}] of {what}, got {_kind(value)}")
+    return value
+
+
+def _range(where: str, spec, keys=("min", "max")) -> tuple[float | None, float | None]:
+    if not isinstance(spec, dict) or not spec:
+        raise ProblemError(f"{where}: expected a number, {{value = ...}} or a range {{min = ..., max = ...}}")
+    unknown = sorted(set(spec) - set(keys))
+    if unknown:
+        raise ProblemError(
+            f"{where}: unknown key {unknown[0]!r} (expected {', '.join(keys)})"
+            f"{_did_you_mean(unknown[0], keys)}"
+        )
+    lo, hi = spec.get("min"), spec.get("max")
+    for k, v in (("min", lo), ("max", hi)):
+        if v is not None and not _is_number(v):
+            raise ProblemError(f"{where}.{k}: must be a finite number, got {v!r}")
+    if lo is not None and hi is not None and lo > hi:
+        raise ProblemError(f"{where}: empty range, min = {lo:g} > max = {hi:g}")
+    return (None if lo is None else float(lo)), (None if hi is None else float(hi))
+
+
+def _quantity(where: str, name: str):
+    if name not in QUANTITIES:
+        raise ProblemError(
+            f"{where}.{name}: no such quantity{_did_you_mean(name, QUANTITIES)} (targets and "
+            f"constraints take design factors and performance parameters: {', '.join(QUANTITIES)})"
+        )
+
+
+SCATTER_KEYS = ("sigmas", "sigma_max")
+SCATTER_HINT = "; a scatter requirement takes sigmas (with a range) or sigma_max"
+
+
+def _scatter(where: str, spec: dict) -> tuple[dict, float | None, float | None]:
+    """The spec without its scatter keys, and their values (None when absent), checked."""
+    rest = {k: v for k, v in spec.items() if k not in SCATTER_KEYS}
+    found = []
+    for key in SCATTER_KEYS:
+        v = spec.get(key)
+        if v is not None and not _is_number(v):
+            raise ProblemError(f"{where}.{key}: must be a finite number, got {v!r}")
+        if v is not None and v <= 0:
+            raise ProblemError(f"{where}.{key}: must be > 0, got {v:g}")
+        found.append(None if v is None else float(v))
+    return rest, found[0], found[1]
+
+
+def _unknown(where: str, key: str, expected: tuple) -> ProblemError:
+    return ProblemError(
+        f"{where}: unknown key {key!r} (expected {', '.join(expected)})"
+        f"{_did_you_mean(key, expected + SCATTER_KEYS)}{SCATTER_HINT}"
+    )
+
+
+def _target(name: str, spec) -> Target:
+    where = f"targets.{name}"
+    if isinstance(spec, int | float) and not isinstance(spec, bool):
+        if not math.isfinite(spec):
+            raise ProblemError(f"{where}: must be a finite number, got {spec}")
+        return Target(name, value=float(spec))
+    if not isinstance(spec, dict):
+        raise ProblemError(f"{where}: expected a number, {{value = ...}} or a range {{min = ..., max = ...}}")
+    spec, sigmas, sigma_max = _scatter(where, spec)
+    if "value" in spec:
+        extra = sorted(set(spec) - {"value", "weight"})
+        if extra:
+            raise ProblemError(
+                f"{where}: a value target takes only value and weight, not {extra[0]!r}"
+                f"{_did_you_mean(extra[0], ('value', 'weight', *SCATTER_KEYS))}"
+                " (and sigma_max, a scatter requirement)"
+            )
+        if sigmas is not None:
+            raise ProblemError(
+                f"{where}.sigmas: a band of sigmas standard deviations needs a range "
+                f"{{min = ..., max = ..., sigmas = ...}}; a value target takes sigma_max"
+            )
+        value, weight = spec["value"], spec.get("weight", 1.0)
+        for k, v in (("value", value), ("weight", weight)):
+            if not _is_number(v):
+                raise ProblemError(f"{where}.{k}: must be a finite number, got {v!r}")
+        if weight <= 0:
+            raise ProblemError(f"{where}.weight: must be > 0, got {weight:g}")
+        return Target(name, value=float(value), weight=float(weight), sigma_max=sigma_max)
+    if "weight" in spec:
+        # a range is imposed as a constraint, so a weight would have nothing to weigh
+        raise ProblemError(
+            f"{where}.weight: a range is a hard constraint and takes no weight; give "
+            f"{{value = ..., weight = ...}} for a weighted target"
+        )
+    return _ranged(where, name, spec, sigmas, sigma_max, ("value", "weight", "min", "max"))
+
+
+def _ranged(where, name, spec, sigmas, sigma_max, keys) -> Target:
+    """A range target or constraint, perhaps with a scatter requirement (spec without it)."""
+    unknown = sorted(set(spec) - set(keys))
+    if unknown:
+        raise _unknown(where, unknown[0], keys)
+    if not spec and sigma_max is None and sigmas is None:
+        raise ProblemError(f"{where}: expected a number, {{value = ...}} or a range {{min = ..., max = ...}}")
+    lo, hi = _range(where, spec, keys=keys) if spec else (None, None)
+    if lo is None and hi is None:
+        if sigmas is not None:
+            raise ProblemError(f"{where}.sigmas: a band of sigmas standard deviations needs a min or a max")
+        if sigma_max is None:
+            raise ProblemError(f"{where}: give a value or at least one of min, max")
+    return Target(name, low=lo, high=hi, sigmas=sigmas, sigma_max=sigma_max)
+
+
+def targets_from_dict(doc: dict, source: str = "<memory>", require_targets: bool = True) -> Targets:
+    """Targets from a parsed targets file; a :class:`ProblemError` names ``source`` and the key.
+
+    ``require_targets=False`` accepts a file without targets (constraints and a design space
+    only, as a Pareto front takes it).
+    """
+    try:
+        tables = ("targets", "constraints", "design_space")
+        unknown = sorted(set(doc) - set(tables))
+        if unknown:
+            raise ProblemError(
+                f"{unknown[0]}: unknown table (expected targets, constraints, design_space)"
+                f"{_did_you_mean(unknown[0], tables)}"
+            )
+        targets = []
+        for name, spec in _table(doc, "targets", "quantities and their targets").items():
+            _quantity("targets", name)
+            targets.append(_target(name, spec))
+        constraints = []
+        for name, spec in _table(doc, "constraints", "quantities and their ranges").items():
+            _quantity("constraints", name)
+            where = f"constraints.{name}"
+            if isinstance(spec, dict) and ("value" in spec or "weight" in spec):
+                raise ProblemError(f"{where}: a constraint is a range {{min = ..., max = ...}}")
+            if not isinstance(spec, dict) or not spec:
+                _range(where, spec)  # the range's own message
+            rest, sigmas, sigma_max = _scatter(where, spec)
+            if not rest and sigma_max is None:
+                raise ProblemError(
+                    f"{where}: give at least one of min, max"
+                    + (" for the band of sigmas" if sigmas is not None else "")
+                )
+            constraints.append(_ranged(where, name, rest, sigmas, sigma_max, ("min", "max")))
+        if not targets and require_targets:
+            raise ProblemError("targets: no targets given")
+        space = {f: (-DEFAULT_RANGE_MM, DEFAULT_RANGE_MM) for f in THESIS_FACTORS}
+        for name, bounds in _table(doc, "design_space", "offsets and their [low, high] in mm").items():
+            try:
+                parse_offset_name(name)
+            except ProblemError:
+                raise ProblemError(
+                    f"design_space.{name}: not an offset name (hN_dx_mm, hN_dy_mm, hN_dz_mm)"
+                    f"{_did_you_mean(name, ALL_OFFSETS)}"
+                ) from None
+            ok = isinstance(bounds, list) and len(bounds) == 2
+            ok = ok and all(_is_number(b) for b in bounds)
+            if not ok:
+                raise ProblemError(f"design_space.{name}: expected [low, high] in mm, got {bounds!r}")
+            lo, hi = float(bounds[0]), float(bounds[1])
+            if lo > hi:
+                raise ProblemError(f"design_space.{name}: empty range, low = {lo:g} > high = {hi:g}")
+            if max(abs(lo), abs(hi)) > 50:
+                raise ProblemError(f"design_space.{name}: bounds beyond +-50 mm leave the model's validity")
+            space[name] = (lo, hi)
+        named = tuple(_table(doc, "design_space", "offsets and their [low, high] in mm"))
+        return Targets(tuple(targets), tuple(constraints), space, source, named)
+    except ProblemError as exc:
+        raise ProblemError(f"{source}: {exc}") from None
+
+
+def for_suspension(targets: Targets, suspension: str) -> Targets:
+    """The targets with the design space of the problem's suspension type.
+
+    A targets file does not know the corner it will be used on, so its default design space is
+    the thesis' eight offsets at +-10 mm. On a double wishbone those defaults give way to its own
+    default factors; an offset the file names must belong to the problem's type.
+    """
+    from dataclasses import replace
+
+    from suspopt.corners.hardpoints import check_offsets_fit, default_factors
+
+    if default_factors(suspension) == THESIS_FACTORS:
+        check_offsets_fit(targets.design_space, suspension, f"{targets.source}: design_space")
+        return targets
+    default = (-DEFAULT_RANGE_MM, DEFAULT_RANGE_MM)
+    space = {f: default for f in default_factors(suspension)}
+    named = {
+        k: v for k, v in targets.design_space.items()
+        if k in targets.named_space or not (k in THESIS_FACTORS and v == default)
+    }  # fmt: skip
+    check_offsets_fit(named, suspension, f"{targets.source}: design_space")
+    space.update(named)
+    return replace(targets, design_space=space)
+
+
+def load_targets(path, require_targets: bool = True) -> Targets:
+    """Read a targets file (TOML); every mistake is one :class:`ProblemError` naming file and key."""
+    source = str(path)
+    doc = read_toml_file(path, "targets file")
+    return targets_from_dict(doc, source, require_targets)

@@ -1,0 +1,475 @@
+"""Tolerance analysis: hardpoint scatter -> scatter of the design factors and the steering.
+
+Every hardpoint coordinate p_k is taken as an independent normal variable around its drawing
+value with standard deviation sigma_k (a tolerances file, in mm). To first order a quantity
+q(p) then scatters with
+
+    sigma_q² = J Σ Jᵀ = sum_k (dq/dp_k)² sigma_k²,
+
+J the exact Jacobian of q in the hardpoints by AD through every rootfinder of the chain (the
+kinematic closures, the slip solve and the nested Newton on dF/day = 0 that locates the maximum
+rack force), and the share of the variance of coordinate k is (dq/dp_k)² sigma_k² / sigma_q².
+A Monte Carlo check draws N designs from the same normal distribution and runs them through the
+sweep engine (the batch forward model); its sample mean and standard deviation are compared with
+the nominal value and the first-order sigma.
+
+A maximum at the end of the ay grid (the curve still rising at ay_max) is F(ay_max): there the
+first-order model differentiates F at ay_max, and the ay of the maximum does not scatter.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from suspopt import corners
+from suspopt.core import maths as m
+from suspopt.core.geometry import CONVENTIONS
+from suspopt.corners.hardpoints import flat_m, offsets_of, parse_offset_name
+from suspopt.errors import ModelFailure, ProblemError, check_int
+from suspopt.io.problem import read_toml_file
+from suspopt.model.engine import engine_for
+from suspopt.model.evaluate import finite_or_none
+from suspopt.model.performance import (
+    PERFORMANCE,
+    QUANTITIES,
+    forward_values,
+    max_condition_values,
+    rate_expressions,
+    spp_function,
+)
+
+AGREE_REL_TOL = 1e-6  # the linearised chain must reproduce the forward model's values this well
+MC_CHUNK = 256  # Monte Carlo samples per engine call (the sweep's chunk size)
+MAX_MC_SAMPLES = 1_000_000  # more than this is a typo, not a study
+# a first-order sigma below this fraction of the quantity's size (at least 1 unit) is round-off of
+# a quantity the hardpoints do not move (the static camber and toe, set by the problem): it is 0
+ROUND_OFF_REL = 1e-10
+TORNADO = "max_rack_force_N"  # the quantity of the tornado chart
+TORNADO_BARS = 15  # coordinates shown; the rest are summed into one bar
+
+# ----------------------------------------------------------------------------------------------
+# tolerances file
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """One standard deviation per hardpoint coordinate [mm], keyed by offset name, flat order."""
+
+    sigmas_mm: dict
+    source: str = "<memory>"
+
+    def vector_m(self) -> np.ndarray:
+        return np.array(list(self.sigmas_mm.values()), dtype=float) * 1e-3
+
+
+def _sigma(where: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ProblemError(f"{where}: must be a finite number of millimetres, got {value!r}")
+    if value < 0:
+        raise ProblemError(f"{where}: a standard deviation cannot be negative, got {value:g} mm")
+    return float(value)
+
+
+def check_monte_carlo(name: str, value) -> int:
+    """A Monte Carlo sample count: 0 (none) or 2..MAX_MC_SAMPLES, since one sample has no scatter;
+    ``name`` is the keyword or option it came as."""
+    n = check_int(name, value, 0, MAX_MC_SAMPLES)
+    if n == 1:
+        raise ProblemError(f"{name}: one sample has no standard deviation; give 0 or at least 2, got 1")
+    return n
+
+
+def tolerances_from_dict(
+    doc: dict, suspension: str = corners.DEFAULT, source: str = "<memory>"
+) -> Tolerances:
+    """Tolerances from a parsed tolerances file, for a corner of type ``suspension``.
+
+    The table ``[tolerances]`` takes ``default_sigma_mm`` (every coordinate not named; 0 when
+    absent), a point name (all three of its coordinates) or an offset name (one coordinate); a
+    coordinate named on its own wins over its point, a point over the default.
+    """
+    try:
+        unknown = sorted(set(doc) - {"tolerances"})
+        if unknown:
+            raise ProblemError(f"{unknown[0]}: unknown table (a tolerances file has one table, [tolerances])")
+        table = doc.get("tolerances")
+        if not isinstance(table, dict):
+            raise ProblemError("tolerances: expected a table [tolerances] of standard deviations in mm")
+        names = offsets_of(suspension)
+        points = corners.get(suspension).points
+        kind = corners.get(suspension).label
+        default = _sigma("tolerances.default_sigma_mm", table.get("default_sigma_mm", 0.0))
+        sigmas = dict.fromkeys(names, default)
+        by_point, by_offset = {}, {}
+        for key, value in table.items():
+            if key == "default_sigma_mm":
+                continue
+            where = f"tolerances.{key}"
+            if key in points:
+                by_point[key] = _sigma(where, value)
+                continue
+            if key in names:
+                by_offset[key] = _sigma(where, value)
+                continue
+            try:
+                point, _ = parse_offset_name(key)
+            except ProblemError:
+                point = key
+            raise ProblemError(
+                f"{where}: {point!r} is not a point of this {kind} corner (give default_sigma_mm, a point "
+                f"({', '.join(points)}) or one coordinate of it, e.g. {points[2]}_dz_mm)"
+            )
+        for point, sigma in by_point.items():
+            for c in "xyz":
+                sigmas[f"{point}_d{c}_mm"] = sigma
+        sigmas.update(by_offset)
+        return Tolerances(sigmas, source)
+    except ProblemError as exc:
+        raise ProblemError(f"{source}: {exc}") from None
+
+
+def load_tolerances(path, suspension: str = corners.DEFAULT) -> Tolerances:
+    """Read a tolerances file (TOML); every mistake is a :class:`ProblemError` naming file and key."""
+    source = str(path)
+    doc = read_toml_file(path, "tolerances file")
+    return tolerances_from_dict(doc, suspension, source)
+
+
+def as_tolerances(sigmas, suspension: str) -> Tolerances:
+    """A number (every coordinate, mm), a dict in the file's form or :class:`Tolerances`."""
+    if isinstance(sigmas, Tolerances):
+        if list(sigmas.sigmas_mm) != list(offsets_of(suspension)):
+            raise ProblemError(f"{sigmas.source}: these tolerances are not for a {suspension} corner")
+        return sigmas
+    if isinstance(sigmas, int | float) and not isinstance(sigmas, bool):
+        return tolerances_from_dict({"tolerances": {"default_sigma_mm": sigmas}}, suspension)
+    if isinstance(sigmas, dict):
+        doc = sigmas if "tolerances" in sigmas else {"tolerances": sigmas}
+        return tolerances_from_dict(doc, suspension)
+    raise ProblemError(f"sigmas: expected a number of mm, a dict or Tolerances, got {type(sigmas).__name__}")
+
+
+# ----------------------------------------------------------------------------------------------
+# the linearised chain
+
+
+def chain_function(engine, convention: str = "iso", at_end: bool = False):
+    """(hp [m], ay guess) -> (QUANTITIES values, their Jacobian in hp [unit per m]), one Function.
+
+    The performance parameters come from :func:`suspopt.performance.spp_function` (the nested
+    rootfinder on dF/day = 0 around the guess); with ``at_end`` the maximum is F at ay_max.
+    """
+    hp, guess = m.msym("hp", engine.graph.n_hp), m.msym("ay0")
+    factors = engine.factor_functions[convention](hp)
+    if at_end:
+        ay_max = engine.problem.load_case.ay_max_mps2
+        at = max_condition_values(engine, hp, ay_max)
+        values = {"max_rack_force_N": at["rack_force_N"], "slip_at_max_deg": at["slip_deg"],
+                  "ay_at_max_mps2": m.DM(ay_max), **rate_expressions(engine, hp)}  # fmt: skip
+        spp = m.vertcat(*[values[k] for k in PERFORMANCE])
+    else:
+        spp = spp_function(engine)(hp, guess)[0]
+    q = m.vertcat(factors, spp)
+    return m.Function(
+        f"chain_{convention}_{'end' if at_end else 'interior'}", [hp, guess], [q, m.jacobian(q, hp)]
+    )
+
+
+@dataclass
+class Linearisation:
+    """Values and exact Jacobian of every quantity at one design (forward-model checked)."""
+
+    nominal: dict  # QUANTITIES -> forward-model value
+    jacobian_per_mm: pd.DataFrame  # rows QUANTITIES, columns offset names [unit per mm]
+    at_end: bool
+    agree: bool  # the linearised chain reproduces the forward model's values
+
+
+def linearise(problem, offsets: dict | None = None, convention: str = "iso") -> Linearisation:
+    """Forward values and the AD Jacobian of every design factor and SPP at a design.
+
+    Raises :class:`ModelFailure` when the forward model fails there (nothing to linearise).
+    """
+    if convention not in CONVENTIONS:
+        raise ProblemError(f"convention: {convention!r} is not one of {', '.join(CONVENTIONS)}")
+    engine = engine_for(problem)
+    hp = flat_m(problem.with_offsets(offsets).hardpoints_mm)
+    values, batch = forward_values(engine, hp[None, :], convention)
+    if not batch.converged[0]:
+        raise ModelFailure(f"the design does not evaluate: {batch.errors[0]}")
+    return linearise_at(engine, hp, values[0], convention)
+
+
+def linearise_at(engine, hp: np.ndarray, values: np.ndarray, convention: str = "iso") -> Linearisation:
+    """The Jacobian at a design whose forward ``values`` (a converged row of
+    :func:`~suspopt.performance.forward_values`) are already known: nothing is evaluated twice."""
+    problem = engine.problem
+    nominal = dict(zip(QUANTITIES, np.asarray(values, dtype=float).tolist(), strict=True))
+    values = np.asarray(values, dtype=float)[None, :]
+    ay = nominal["ay_at_max_mps2"]
+    at_end = abs(ay - problem.load_case.ay_max_mps2) <= 1e-12 * problem.load_case.ay_max_mps2
+    q, jac = _chain(engine, convention, at_end)(hp, ay)
+    q, jac = m.to_numpy(q).ravel(), m.to_numpy(jac) * 1e-3
+    agree = bool(np.all(np.abs(q - values[0]) <= AGREE_REL_TOL * np.maximum(np.abs(values[0]), 1.0)))
+    frame = pd.DataFrame(jac, index=list(QUANTITIES), columns=list(offsets_of(problem.suspension)))
+    return Linearisation(nominal, frame, at_end, agree)
+
+
+_CHAINS: dict = {}
+
+
+def _chain(engine, convention: str, at_end: bool):
+    key = (id(engine), convention, at_end)
+    if key not in _CHAINS:
+        _CHAINS[key] = chain_function(engine, convention, at_end)
+    return _CHAINS[key]
+
+
+def first_order(lin: Linearisation, tol: Tolerances) -> dict:
+    """{quantity: {"sigma": ..., "contributions": {offset: share of the variance}}}."""
+    s = np.array(list(tol.sigmas_mm.values()), dtype=float)
+    terms = (lin.jacobian_per_mm.to_numpy() * s[None, :]) ** 2
+    out = {}
+    for i, name in enumerate(QUANTITIES):
+        var = float(terms[i].sum())
+        if math.sqrt(var) <= ROUND_OFF_REL * max(abs(lin.nominal[name]), 1.0):
+            var = 0.0
+        shares = terms[i] / var if var > 0 else np.zeros_like(terms[i])
+        out[name] = {
+            "sigma": math.sqrt(var),
+            "contributions": dict(zip(lin.jacobian_per_mm.columns, shares.tolist(), strict=True)),
+        }
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# Monte Carlo through the sweep engine
+
+
+def evaluate_offsets(problem, offsets: pd.DataFrame, convention: str = "iso") -> pd.DataFrame:
+    """Rows of :func:`suspopt.sweeps.evaluate_chunk` for an explicit table of offsets [mm].
+
+    The table's columns are offset names; it is evaluated in chunks of the sweep's size, in
+    memory (no files). Returns offsets, design factors, SPPs, ``converged`` and ``error``.
+    """
+    from suspopt.studies.sweep.chunks import evaluate_chunk
+
+    engine = engine_for(problem)
+    offsets = offsets.reset_index(drop=True)
+    parts = [
+        evaluate_chunk(engine, problem, offsets.iloc[i : i + MC_CHUNK], convention)[0]
+        for i in range(0, len(offsets), MC_CHUNK)
+    ]
+    return pd.concat(parts) if parts else offsets.assign(converged=[], error=[])
+
+
+def normal_samples(tol: Tolerances, n: int, seed: int = 0) -> pd.DataFrame:
+    """n draws of every coordinate's offset [mm] from independent normals (seeded)."""
+    rng = np.random.default_rng(seed)
+    s = np.array(list(tol.sigmas_mm.values()), dtype=float)
+    return pd.DataFrame(rng.standard_normal((n, len(s))) * s[None, :], columns=list(tol.sigmas_mm))
+
+
+def monte_carlo_stats(rows: pd.DataFrame) -> dict:
+    """Sample mean and standard deviation (ddof = 1) of every quantity over the converged rows."""
+    good = rows[rows["converged"].to_numpy(bool)]
+    out = {}
+    for name in QUANTITIES:
+        v = good[name].to_numpy(dtype=float, na_value=np.nan)
+        v = v[np.isfinite(v)]
+        out[name] = {
+            "mean": float(v.mean()) if len(v) else None,
+            "sigma": float(v.std(ddof=1)) if len(v) > 1 else None,
+            "samples": int(len(v)),
+        }
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# the analysis
+
+
+@dataclass
+class ToleranceResult:
+    """A tolerance analysis (see :func:`tolerance`); ``samples`` holds the Monte Carlo rows."""
+
+    nominal: dict
+    first_order: dict
+    monte_carlo: dict
+    sigmas_mm: dict
+    at_end: bool
+    agree: bool
+    jacobian_per_mm: pd.DataFrame = field(repr=False, default=None)
+    offsets: dict = field(default_factory=dict)
+    samples: pd.DataFrame | None = field(default=None, repr=False)
+    failed_samples: int = 0
+    seed: int = 0
+
+    def agreement(self) -> dict:
+        """Monte Carlo sigma over first-order sigma, per quantity (None without a Monte Carlo)."""
+        out = {}
+        for name, fo in self.first_order.items():
+            mc = self.monte_carlo.get(name, {}).get("sigma")
+            out[name] = None if mc is None or fo["sigma"] == 0 else mc / fo["sigma"]
+        return out
+
+    def to_dict(self) -> dict:
+        clean = finite_or_none
+        doc = {
+            "nominal": {k: clean(v) for k, v in self.nominal.items()},
+            "first_order": {
+                k: {
+                    "sigma": clean(v["sigma"]),
+                    "contributions": {c: clean(s) for c, s in v["contributions"].items()},
+                }
+                for k, v in self.first_order.items()
+            },
+            "monte_carlo": {
+                k: {"mean": clean(v["mean"]), "sigma": clean(v["sigma"]), "samples": v["samples"]}
+                for k, v in self.monte_carlo.items()
+            },  # fmt: skip
+            "sigma_ratio_monte_carlo_over_first_order": {k: clean(v) for k, v in self.agreement().items()},
+            "sigmas_mm": dict(self.sigmas_mm),
+            "offsets_mm": dict(self.offsets),
+            "maximum_at_ay_max": self.at_end,
+            "linearisation_agrees_with_forward_model": self.agree,
+        }
+        if self.samples is not None:
+            doc.update(monte_carlo_failed_samples=self.failed_samples, seed=self.seed)
+        return doc
+
+    def table(self) -> str:
+        """A text table: nominal, first-order sigma, top coordinate, and the Monte Carlo columns."""
+        from suspopt.core.units import unit_of
+
+        mc = bool(self.monte_carlo)
+        head = f"{'quantity':<28s}{'nominal':>12s}{'sigma (1st)':>13s}  {'unit':<9s}{'largest share':<26s}"
+        if mc:
+            head += f"{'MC mean':>12s}{'MC sigma':>12s}{'ratio':>8s}"
+        lines = [head]
+        ratio = self.agreement()
+        for name in QUANTITIES:
+            fo = self.first_order[name]
+            top = max(fo["contributions"].items(), key=lambda kv: kv[1]) if fo["sigma"] > 0 else None
+            share = f"{top[0]} {100 * top[1]:.1f} %" if top else "-"
+            nom = self.nominal[name]
+            line = f"{name:<28s}{_num(nom):>12s}{_num(fo['sigma']):>13s}  {unit_of(name):<9s}{share:<26s}"
+            if mc:
+                r = self.monte_carlo[name]
+                q = ratio[name]
+                line += f"{_num(r['mean']):>12s}{_num(r['sigma']):>12s}{'-' if q is None else f'{q:.3f}':>8s}"
+            lines.append(line)
+        return "\n".join(lines)
+
+
+def _num(v) -> str:
+    return "-" if v is None or not math.isfinite(v) else f"{v:.4f}"
+
+
+def tolerance(problem, sigmas, *, offsets: dict | None = None, monte_carlo: int = 0, seed: int = 0,
+              convention: str = "iso", scheduler=None) -> ToleranceResult:  # fmt: skip
+    """First-order (and optionally Monte Carlo) scatter of every design factor and SPP.
+
+    Parameters
+    ----------
+    problem : Problem
+    sigmas : float, dict or Tolerances
+        One standard deviation per hardpoint coordinate [mm]: a number for every coordinate, a
+        dict in the form of a tolerances file's ``[tolerances]`` table, or :func:`load_tolerances`.
+    offsets : dict, optional
+        The design analysed, as offsets from the problem's hardpoints [mm].
+    monte_carlo : int
+        Number of normal samples run through the sweep engine (0: first order only).
+    seed : int
+        Seed of the Monte Carlo samples.
+    scheduler : str or distributed.Client, optional
+        Run the Monte Carlo samples on a Dask cluster (``"local:N"``, ``"tcp://host:8786"`` or a
+        client), as ``suspopt.sweep(..., scheduler=...)`` does; the samples are the same.
+    """
+    check_monte_carlo("monte_carlo", monte_carlo)
+    tol = as_tolerances(sigmas, problem.suspension)
+    offsets = dict(offsets or {})
+    lin = linearise(problem, offsets, convention)
+    result = ToleranceResult(
+        lin.nominal, first_order(lin, tol), {}, dict(tol.sigmas_mm), lin.at_end, lin.agree,
+        lin.jacobian_per_mm, offsets, seed=seed,
+    )  # fmt: skip
+    if monte_carlo >= 2:
+        design = problem.with_offsets(offsets)
+        samples = normal_samples(tol, monte_carlo, seed)
+        if scheduler is None:
+            rows = evaluate_offsets(design, samples, convention)
+        else:
+            from suspopt.studies.sweep.dask import evaluate_offsets_on
+
+            rows = evaluate_offsets_on(
+                scheduler, design, samples.reset_index(drop=True), convention=convention
+            )
+        result.samples = rows
+        result.failed_samples = int((~rows["converged"].to_numpy(bool)).sum())
+        result.monte_carlo = monte_carlo_stats(rows)
+    return result
+
+
+# ----------------------------------------------------------------------------------------------
+# outputs
+
+
+def tornado_figure(result: ToleranceResult, path, quantity: str = TORNADO) -> Path:
+    """Tornado chart: the first-order change of ``quantity`` when one coordinate moves by +-1 sigma.
+
+    One bar pair per coordinate, the largest on top, labelled with its share of the variance;
+    coordinates beyond TORNADO_BARS are left out (their summed share is in the title).
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fo = result.first_order[quantity]
+    jac = result.jacobian_per_mm.loc[quantity]
+    delta = {k: float(jac[k]) * s for k, s in result.sigmas_mm.items()}  # change at +1 sigma
+    items = sorted(
+        (kv for kv in fo["contributions"].items() if kv[1] > 0), key=lambda kv: kv[1], reverse=True
+    )
+    shown, rest = items[:TORNADO_BARS], sum(v for _, v in items[TORNADO_BARS:])
+    fig = Figure(figsize=(6.8, 0.3 * max(len(shown), 1) + 1.5))
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    y = np.arange(len(shown))[::-1]
+    plus = np.array([delta[k] for k, _ in shown])
+    ax.barh(y, plus, color="tab:red", label="coordinate +1 sigma")
+    ax.barh(y, -plus, color="tab:blue", label="coordinate -1 sigma")
+    ax.set_yticks(y, [f"{k} ({100 * v:.1f} %)" for k, v in shown], fontsize=8)
+    ax.axvline(0.0, color="k", lw=0.7)
+    unit = "N" if quantity.endswith("_N") else ""
+    ax.set_xlabel(f"first-order change of {quantity} [{unit or 'unit'}]")
+    title = f"{quantity} = {result.nominal[quantity]:.5g} {unit}, first-order sigma {fo['sigma']:.4g} {unit}"
+    if rest > 0:
+        title += f"\n{len(items) - len(shown)} further coordinates: {100 * rest:.1f} % of the variance"
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, axis="x", alpha=0.4)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.subplots_adjust(
+        left=0.36, right=0.97, bottom=0.75 / fig.get_figheight(), top=1 - 0.55 / fig.get_figheight()
+    )
+    path = Path(path)
+    tmp = path.with_name("." + path.name + ".tmp")
+    fig.savefig(tmp, dpi=120, format="png")
+    os.replace(tmp, path)  # atomic: a reader never sees half a figure
+    return path
+
+
+def write_outputs(result: ToleranceResult, out_dir) -> list:
+    """DIR/tolerance.json and DIR/tornado.png."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / ".tolerance.json.tmp"
+    tmp.write_text(json.dumps(result.to_dict(), indent=2, allow_nan=False))
+    os.replace(tmp, out / "tolerance.json")
+    return [out / "tolerance.json", tornado_figure(result, out / "tornado.png")]

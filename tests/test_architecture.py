@@ -1,0 +1,34 @@
+"""The layers of docs/architecture.md hold: import-linter's contracts in pyproject.toml are kept.
+
+A test can fail here: the second test adds an import that runs up the layers to a copy of the
+package and shows that the contract catches it.
+"""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _lint(cwd: Path) -> subprocess.CompletedProcess:
+    code = "import sys; from importlinter.cli import lint_imports_command; sys.exit(lint_imports_command())"
+    return subprocess.run([sys.executable, "-c", code], cwd=cwd, capture_output=True, text=True,
+                          env={"PYTHONPATH": str(cwd), "PATH": ""})  # fmt: skip
+
+
+def test_the_import_contracts_are_kept():
+    out = _lint(ROOT)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "3 kept, 0 broken" in out.stdout
+
+
+def test_an_import_up_the_layers_breaks_the_contract(tmp_path):
+    shutil.copytree(ROOT / "suspopt", tmp_path / "suspopt", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(ROOT / "pyproject.toml", tmp_path / "pyproject.toml")
+    base = tmp_path / "suspopt" / "corners" / "base.py"
+    base.write_text(base.read_text() + "\nfrom suspopt.model import engine  # noqa: E402\n")
+    out = _lint(tmp_path)
+    assert out.returncode != 0
+    assert "suspopt.corners.base -> suspopt.model.engine" in out.stdout
