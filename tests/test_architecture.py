@@ -32,3 +32,9 @@ def test_an_import_up_the_layers_breaks_the_contract(tmp_path):
     out = _lint(tmp_path)
     assert out.returncode != 0
     assert "suspopt.corners.base -> suspopt.model.engine" in out.stdout
+
+
+def test_the_generated_part_of_the_architecture_document_is_current():
+    out = subprocess.run([sys.executable, str(ROOT / "docs" / "architecture_diagram.py"), "--check"],
+                         capture_output=True, text=True)  # fmt: skip
+    assert out.returncode == 0, out.stdout + out.stderr

@@ -113,7 +113,7 @@ def test_grip_with_camber_in_the_loop_is_near_the_issue_value(mf_problem):
 
 
 def test_inclination_forced_to_zero(mf_problem):
-    zero = replace(mf_problem, tyre_inclination="zero")
+    zero = replace(mf_problem, tyre=replace(mf_problem.tyre, inclination="zero"))
     out = _points(zero, [6.0])
     fy, _ = _by_hand(zero, out.column("fz_inner_N")[0], out.column("slip_deg")[0], 0.0, "inner")
     assert out.column("fy_inner_N")[0] == pytest.approx(fy, rel=1e-9)
@@ -159,6 +159,7 @@ PUBLISHED = {
 
 @pytest.mark.parametrize("inclination", ["kinematics", "zero"])
 def test_published_spps_on_the_mf_tyre_are_pinned(mf_problem, inclination):
-    got = suspopt.evaluate(replace(mf_problem, tyre_inclination=inclination)).performance
+    problem = replace(mf_problem, tyre=replace(mf_problem.tyre, inclination=inclination))
+    got = suspopt.evaluate(problem).performance
     for name, value in PUBLISHED[inclination].items():
         assert got[name] == pytest.approx(value, abs=0.006), name

@@ -32,7 +32,8 @@ def test_maximum_located_to_1e6_relative(base, engine, hp, problem):
     assert perf["max_rack_force_N"] == pytest.approx(-res.fun, rel=1e-9)
     fine = np.linspace(grid[k - 1], grid[k + 1], 201)
     assert max(force(a) for a in fine) <= perf["max_rack_force_N"] * (1 + 1e-12)
-    assert perf["slip_at_max_deg"] == pytest.approx(slip_angle_deg(problem, perf["ay_at_max_mps2"]), abs=1e-8)
+    slip = slip_angle_deg(problem.vehicle, problem.tyre, perf["ay_at_max_mps2"])
+    assert perf["slip_at_max_deg"] == pytest.approx(slip, abs=1e-8)
 
 
 def test_window_rates(base, engine, hp, problem):
@@ -43,7 +44,8 @@ def test_window_rates(base, engine, hp, problem):
     ):
         f0, f1 = engine.points(np.vstack([hp, hp]), np.array([a0, a1])).column("rack_force_N")
         assert perf[f"{name}_N_per_mps2"] == pytest.approx((f1 - f0) / (a1 - a0), rel=1e-12)
-        d_slip = slip_angle_deg(problem, a1) - slip_angle_deg(problem, a0)
+        vehicle, tyre = problem.vehicle, problem.tyre
+        d_slip = slip_angle_deg(vehicle, tyre, a1) - slip_angle_deg(vehicle, tyre, a0)
         assert perf[f"{name}_N_per_deg"] == pytest.approx((f1 - f0) / d_slip, rel=1e-8)
     assert perf["on_centre_rate_N_per_deg"] > 0 > perf["drop_rate_N_per_deg"]
 

@@ -40,7 +40,7 @@ def test_loads_balance_the_turn(engine, hp, problem):
     np.testing.assert_allclose(out.column("fy_inner_N") + out.column("fy_outer_N"), mass * ay, rtol=1e-9)
     # the slip angle is the smallest root: compare with bracketing (brentq) on the tyre model
     for a, alpha in zip(ay, out.column("slip_deg"), strict=True):
-        assert alpha == pytest.approx(slip_angle_deg(problem, a), abs=1e-8)
+        assert alpha == pytest.approx(slip_angle_deg(problem.vehicle, problem.tyre, a), abs=1e-8)
     alpha = out.column("slip_deg")
     fy = lateral_force(fz_in / 1e3, alpha, problem.lateral)
     np.testing.assert_allclose(fy, out.column("fy_inner_N"), rtol=1e-12)

@@ -134,10 +134,10 @@ def test_the_check_catches_a_halved_aligning_moment(problem, monkeypatch):
     the closed form by half: the mutation is made in suspopt's graph, rebuilt for it."""
     import sys
 
-    import suspopt.loadcases.steady_turn as steady_turn
+    import suspopt.tyres.pacejka87 as pacejka87
 
-    original = steady_turn.aligning_moment
-    monkeypatch.setattr(steady_turn, "aligning_moment", lambda *args: 0.5 * original(*args))
+    original = pacejka87.aligning_moment
+    monkeypatch.setattr(pacejka87, "aligning_moment", lambda *args: 0.5 * original(*args))
     # an empty engine cache for this test, so the graph is built again, with the mutation
     monkeypatch.setattr(sys.modules["suspopt.model.engine"], "_ENGINES", {})
     special = special_case(problem, **GEOMETRIES["skewed_rod"])

@@ -1,26 +1,36 @@
-"""Steady left turn on the front axle (numeric side of the load case).
+"""The front axle's steady left turn: the thesis' half-car load case, ``[load_case] type = "axle"``.
 
 - Roll angle phi = K ay / g, K the roll gradient; the body rolls toward the outside (right).
 - Vertical loads (thesis eq. 4.6, 4.7): Fz_in = m (g/2 - ay h / w), Fz_out = m (g/2 + ay h / w);
   the inner wheel is the left one.
 - Both tyres run the same slip angle alpha, the smallest non-negative root of
   Fy(Fz_in, alpha) + Fy(Fz_out, alpha) = m ay.
+- The rack is held at zero travel; the rack force is the generalised force of both wheels'
+  tyre loads on the rack travel (docs/model.md §5).
 
-With the Pacejka '87 tables the slip angle does not depend on the suspension geometry, so a table
-of it over ay is made once per problem; the graph refines it with Newton (and differentiates it)
-at any ay. An MF 6.1 tyre feels each wheel's camber, so there the slip root moves with the
-geometry; the table (made at zero inclination) is only Newton's start, and the residual of every
-solution is checked (docs/model.md §4.2).
+The module has two sides. The numeric side (NumPy) tabulates the slip angle over ay once per
+problem as Newton's start (:class:`SlipTable`) and finds the grip limit. The symbolic side
+(:meth:`AxleSteadyTurn.point_expression`) writes the axle at one ay into the graph: the roll, both
+corners' poses on the rolled ground, the loads, the slip root and the rack force. With a tyre
+that feels camber the slip root moves with the geometry; the table (made at zero inclination) is
+then only Newton's start, and the residual of every solution is checked (docs/model.md §4.2).
+
+The load case sees the vehicle (:class:`Vehicle`), the tyre (a
+:class:`~suspopt.tyres.base.TyreModel`) and the axle's corner functions, never the whole problem.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from suspopt.core import maths as m
+from suspopt.core.validate import finite
 from suspopt.errors import ProblemError
-from suspopt.tyres.pacejka87 import aligning_moment, lateral_force
+from suspopt.loadcases.base import LoadCase
 
 G = 9.81  # [m/s²]
 SLIP_SPAN_DEG = 30.0  # slip angles searched for the tyre's peak; road tyres peak below 15°
@@ -33,46 +43,56 @@ AY_HIGH_MPS2 = 50.0  # ... and ends at 5 g, or where the inner wheel lifts, if t
 PEAK_TOL_DEG = 1e-10  # the peak's slip angle; the peak force is flat there, so this is ample
 GRIP_TOL_MPS2 = 1e-12  # the grip limit
 SLIP_TOL_DEG = 1e-13  # the scalar slip root of :func:`slip_angle_deg`
+SLIP_TOL = 1e-14  # the graph's slip residual, in units of the axle weight m g: round-off level
+LIFT_MARGIN = 1e-9  # the ay range stops this fraction short of wheel lift and of the grip limit
+_DEG = 180.0 / math.pi
 
 
-def vertical_loads_n(problem, ay_mps2):
+@dataclass(frozen=True)
+class Vehicle:
+    """Front-axle data of a steady-turn half-car model."""
+
+    front_axle_mass_kg: float
+    roll_gradient_deg_per_g: float
+    loaded_radius_mm: float
+    track_width_m: float
+    cog_height_m: float
+    wheelbase_mm: float | None = None  # optional: only the turning radius of a rack sweep needs it
+
+    KEYS: ClassVar[tuple] = (
+        "front_axle_mass_kg", "roll_gradient_deg_per_g", "loaded_radius_mm", "track_width_m",
+        "cog_height_m", "wheelbase_mm",
+    )  # fmt: skip
+    REQUIRED: ClassVar[frozenset] = frozenset(KEYS) - {"wheelbase_mm"}
+
+    def __post_init__(self):
+        finite("vehicle.front_axle_mass_kg", self.front_axle_mass_kg, low=0, low_open=True)
+        finite("vehicle.roll_gradient_deg_per_g", self.roll_gradient_deg_per_g, low=0, high=30)
+        finite("vehicle.loaded_radius_mm", self.loaded_radius_mm, low=50, high=1000)
+        finite("vehicle.track_width_m", self.track_width_m, low=0.3, high=4)
+        finite("vehicle.cog_height_m", self.cog_height_m, low=0, low_open=True, high=5)
+        if self.wheelbase_mm is not None:
+            finite("vehicle.wheelbase_mm", self.wheelbase_mm, low=500, high=10000)
+
+    @classmethod
+    def from_toml(cls, table: dict) -> Vehicle:
+        return cls(**{k: finite(f"vehicle.{k}", table[k]) for k in sorted(cls.KEYS) if k in table})
+
+
+# -- numeric side -------------------------------------------------------------------------------
+
+
+def vertical_loads_n(vehicle, ay_mps2):
     """Inner (left) and outer (right) vertical loads [N]; ay a number, array or CasADi symbol."""
-    v = problem.vehicle
-    transfer = ay_mps2 * v.cog_height_m / v.track_width_m
-    return v.front_axle_mass_kg * (G / 2 - transfer), v.front_axle_mass_kg * (G / 2 + transfer)
+    transfer = ay_mps2 * vehicle.cog_height_m / vehicle.track_width_m
+    return vehicle.front_axle_mass_kg * (G / 2 - transfer), vehicle.front_axle_mass_kg * (G / 2 + transfer)
 
 
-def wheel_loads(problem, fz_n, slip_deg, gamma_rad, wheel: str, xp=np, moment: bool = True):
-    """(Fy toward the turn centre [N], Mz about the ground normal, up [N m]) of one wheel.
-
-    ``slip_deg`` is the axle's slip angle as suspopt reports it, positive in the left turn;
-    ``wheel`` is ``"inner"`` (left) or ``"outer"`` (right). The Pacejka '87 tables take neither
-    camber nor side. An MF 6.1 file is evaluated in its ISO-W axes (docs/model.md §4.2): the ISO
-    slip angle is -slip, Fy along +y_W points to the wheel's left, toward the centre of a left
-    turn, for both wheels; the file describes the tyre on the side its TYRESIDE names and the
-    other side's tyre is its mirror image, Fy(a, g) = -Fy_file(-a, -g), Mz(a, g) = -Mz_file(-a, -g).
-    With ``moment=False`` the Pacejka '87 path leaves Mz out (None), for the slip solves.
-    """
-    if problem.tyre_file is None:
-        fy = lateral_force(fz_n / 1e3, slip_deg, problem.lateral, xp)
-        return fy, aligning_moment(fz_n / 1e3, slip_deg, problem.aligning, xp) if moment else None
-    from suspopt.tyres.mf61 import steady_state
-
-    alpha = -slip_deg * (np.pi / 180.0)
-    side = "inner" if problem.tyre_file.tyreside == "LEFT" else "outer"
-    pressure = problem.inflation_pressure_pa
-    if wheel == side:
-        out = steady_state(problem.tyre_file, fz_n, alpha, gamma_rad, pressure, xp=xp)
-        return out.fy, out.mz
-    out = steady_state(problem.tyre_file, fz_n, -alpha, -gamma_rad, pressure, xp=xp)
-    return -out.fy, -out.mz
-
-
-def axle_lateral_force_n(problem, ay_mps2, alpha_deg, xp=np, gammas_rad=(0.0, 0.0)):
+def axle_lateral_force_n(vehicle, tyre, ay_mps2, alpha_deg, xp=np, gammas_rad=(0.0, 0.0)):
     """Sum of both tyres' lateral forces at a common slip angle [N] (inclinations inner, outer)."""
-    fz_in, fz_out = vertical_loads_n(problem, ay_mps2)
-    fy_in = wheel_loads(problem, fz_in, alpha_deg, gammas_rad[0], "inner", xp, moment=False)[0]
-    return fy_in + wheel_loads(problem, fz_out, alpha_deg, gammas_rad[1], "outer", xp, moment=False)[0]
+    fz_in, fz_out = vertical_loads_n(vehicle, ay_mps2)
+    fy_in = tyre.loads(fz_in, alpha_deg, gammas_rad[0], "inner", xp, moment=False)[0]
+    return fy_in + tyre.loads(fz_out, alpha_deg, gammas_rad[1], "outer", xp, moment=False)[0]
 
 
 def _golden_max(f, lo: float, hi: float, tol: float) -> float:
@@ -107,50 +127,45 @@ def _bisect_root(f, lo: float, hi: float, tol: float) -> float:
     return 0.5 * (lo + hi)
 
 
-def _first_peak_deg(problem, ay):
+def _first_peak_deg(vehicle, tyre, ay):
     """Slip angle of the first maximum of the axle's lateral force at this ay [deg]."""
     grid = np.linspace(0.0, SLIP_SPAN_DEG, PEAK_GRID)
-    s = axle_lateral_force_n(problem, ay, grid)
+    s = axle_lateral_force_n(vehicle, tyre, ay, grid)
     falls = np.nonzero(np.diff(s) < 0)[0]
     k = falls[0] if len(falls) else len(grid) - 1
     lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
-    return float(_golden_max(lambda a: axle_lateral_force_n(problem, ay, a), lo, hi, PEAK_TOL_DEG))
+    return float(_golden_max(lambda a: axle_lateral_force_n(vehicle, tyre, ay, a), lo, hi, PEAK_TOL_DEG))
 
 
-def _tyre_key(problem) -> str:
-    return "tyre.lateral" if problem.tyre_file is None else f"tyre.file ({problem.tyre_file.source})"
-
-
-def wheel_lift_mps2(problem) -> float:
+def wheel_lift_mps2(vehicle) -> float:
     """The ay at which the inner wheel's vertical load reaches zero [m/s²]."""
-    v = problem.vehicle
-    return G * v.track_width_m / (2 * v.cog_height_m)
+    return G * vehicle.track_width_m / (2 * vehicle.cog_height_m)
 
 
-def grip_limit_mps2(problem) -> float:
+def grip_limit_mps2(vehicle, tyre, source: str = "<memory>") -> float:
     """The largest lateral acceleration the front axle's tyres can hold [m/s²].
 
     Capped just below the inner wheel's lift-off (beyond it the half-car load case has no
-    meaning). Raises :class:`ProblemError` when the tyre coefficients give no usable lateral
-    force at all, since then no steady turn has a slip angle.
+    meaning). Raises :class:`ProblemError` naming ``source`` when the tyre coefficients give no
+    usable lateral force at all, since then no steady turn has a slip angle.
     """
-    mass_kg = problem.vehicle.front_axle_mass_kg
+    mass_kg = vehicle.front_axle_mass_kg
 
     def margin(ay):
-        return axle_lateral_force_n(problem, ay, _first_peak_deg(problem, ay)) - mass_kg * ay
+        return axle_lateral_force_n(vehicle, tyre, ay, _first_peak_deg(vehicle, tyre, ay)) - mass_kg * ay
 
-    low, high = AY_LOW_MPS2, min(AY_HIGH_MPS2, wheel_lift_mps2(problem) * (1 - 1e-9))
+    low, high = AY_LOW_MPS2, min(AY_HIGH_MPS2, wheel_lift_mps2(vehicle) * (1 - LIFT_MARGIN))
     with np.errstate(all="ignore"):  # a bad tyre gives NaN here; it is reported below
         at_low, at_high = margin(low), margin(high)
     if not (np.isfinite(at_low) and at_low > 0):
         raise ProblemError(
-            f"{problem.source}: {_tyre_key(problem)}: these coefficients give the front tyres no lateral "
+            f"{source}: {tyre.source_key()}: these coefficients give the front tyres no lateral "
             f"force to hold a turn (axle force at its peak minus m·ay = {at_low:.4g} N at "
             f"ay = {low:g} m/s²), so no slip angle solves the load case"
         )
     if not np.isfinite(at_high):
         raise ProblemError(
-            f"{problem.source}: {_tyre_key(problem)}: the tyre formula gives no number (NaN) at "
+            f"{source}: {tyre.source_key()}: the tyre formula gives no number (NaN) at "
             f"ay = {high:.4g} m/s²; check the coefficients"
         )
     if at_high > 0:  # the tyres hold until the inner wheel lifts
@@ -172,19 +187,19 @@ class SlipTable:
     grip_limit_mps2: float
 
     @classmethod
-    def build(cls, problem, n: int = TABLE_POINTS) -> SlipTable:
-        limit = grip_limit_mps2(problem)
-        top = min(problem.load_case.ay_max_mps2, limit * (1 - 1e-9))
+    def build(cls, vehicle, tyre, ay_max_mps2: float, source: str = "<memory>", n: int = TABLE_POINTS):
+        limit = grip_limit_mps2(vehicle, tyre, source)
+        top = min(ay_max_mps2, limit * (1 - LIFT_MARGIN))
         ay = np.linspace(0.0, top, n)
-        need = problem.vehicle.front_axle_mass_kg * ay
+        need = vehicle.front_axle_mass_kg * ay
         grid = np.linspace(0.0, SLIP_SPAN_DEG, TABLE_GRID)
-        s = axle_lateral_force_n(problem, ay[:, None], grid[None, :])
+        s = axle_lateral_force_n(vehicle, tyre, ay[:, None], grid[None, :])
         rising = np.diff(s, axis=1) > 0
         first_fall = np.where(rising.all(axis=1), len(grid) - 1, np.argmin(rising, axis=1))
         lo, hi = np.zeros(n), grid[first_fall]
         for _ in range(BISECTIONS):
             mid = 0.5 * (lo + hi)
-            below = axle_lateral_force_n(problem, ay, mid) < need
+            below = axle_lateral_force_n(vehicle, tyre, ay, mid) < need
             lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
         return cls(ay, lo, limit)
 
@@ -195,16 +210,118 @@ class SlipTable:
         return self.alpha_deg[k]
 
 
-def slip_angle_deg(problem, ay_mps2: float) -> float:
+def slip_angle_deg(vehicle, tyre, ay_mps2: float) -> float:
     """The common slip angle of both front tyres at ay [deg] (scalar, to SLIP_TOL_DEG)."""
     from scipy.optimize import brentq
 
     if ay_mps2 == 0:
         return 0.0
-    need = problem.vehicle.front_axle_mass_kg * ay_mps2
-    peak = _first_peak_deg(problem, ay_mps2)
-    if axle_lateral_force_n(problem, ay_mps2, peak) < need:
+    need = vehicle.front_axle_mass_kg * ay_mps2
+    peak = _first_peak_deg(vehicle, tyre, ay_mps2)
+    if axle_lateral_force_n(vehicle, tyre, ay_mps2, peak) < need:
         raise ValueError(f"ay = {ay_mps2:g} m/s² is beyond the axle's grip limit")
     return float(
-        brentq(lambda a: axle_lateral_force_n(problem, ay_mps2, a) - need, 0.0, peak, xtol=SLIP_TOL_DEG)
+        brentq(
+            lambda a: axle_lateral_force_n(vehicle, tyre, ay_mps2, a) - need, 0.0, peak, xtol=SLIP_TOL_DEG
+        )
     )
+
+
+# -- the load case --------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class AxleSteadyTurn(LoadCase):
+    """Steady left turn of the front axle: lateral-acceleration grid from 0 to ``ay_max_mps2``."""
+
+    kind: ClassVar[str] = "axle"
+    vehicle_type: ClassVar[type] = Vehicle
+
+    ay_max_mps2: float
+    ay_points: int
+
+    def __post_init__(self):
+        finite("load_case.ay_max_mps2", self.ay_max_mps2, low=0, low_open=True, high=30)
+        if isinstance(self.ay_points, bool) or not isinstance(self.ay_points, int):
+            raise ProblemError(f"load_case.ay_points: expected an integer, got {self.ay_points!r}")
+        if not 3 <= self.ay_points <= 1000:
+            raise ProblemError(f"load_case.ay_points: must be in 3..1000, got {self.ay_points}")
+
+    KEYS: ClassVar[frozenset] = frozenset({"ay_max_mps2", "ay_points"})
+
+    @classmethod
+    def from_toml(cls, table: dict) -> AxleSteadyTurn:
+        ay_max = finite("load_case.ay_max_mps2", table["ay_max_mps2"])
+        return cls(ay_max_mps2=ay_max, ay_points=table["ay_points"])
+
+    def to_toml(self) -> list[str]:
+        return ["[load_case]", f"ay_max_mps2 = {float(self.ay_max_mps2)!r}", f"ay_points = {self.ay_points}"]
+
+    def grid_mps2(self) -> np.ndarray:
+        return np.linspace(0.0, self.ay_max_mps2, self.ay_points)
+
+    def start_table(self, vehicle, tyre, source: str = "<memory>") -> SlipTable:
+        return SlipTable.build(vehicle, tyre, self.ay_max_mps2, source)
+
+    # -- symbolic side ------------------------------------------------------------------------
+
+    def slip_solver(self, axle):
+        """(residual, rootfinder) of the common slip angle: both tyres' Fy sum to m ay.
+
+        The parameter is ay, and with a tyre that takes camber also the inclinations (inner,
+        outer) [rad].
+        """
+        vehicle, tyre = axle.vehicle, axle.tyre
+        mass = vehicle.front_axle_mass_kg
+        alpha, ay, gammas = m.sym("alpha"), m.sym("ay"), m.sym("gammas", 2)
+        if not tyre.camber_input:
+            fy, p = axle_lateral_force_n(vehicle, tyre, ay, alpha, m), ay
+        else:
+            fy = axle_lateral_force_n(vehicle, tyre, ay, alpha, m, (gammas[0], gammas[1]))
+            p = m.vertcat(ay, gammas)
+        g = m.Function("slip_g", [alpha, p], [(fy - mass * ay) / (mass * G)])
+        return g, m.rootfinder("slip", g, tol=SLIP_TOL, max_iter=axle.max_iter)
+
+    def point_expression(self, axle, hp, ay, alpha0) -> dict:
+        """The axle at one lateral acceleration, symbolic: a dict of the POINT quantities.
+
+        ``alpha0`` is the slip angle Newton starts from: at or below the root (see
+        :meth:`SlipTable.start`).
+        """
+        vehicle, tyre = axle.vehicle, axle.tyre
+        slip_g, slip_rf = axle.slip_solver
+        roll = math.radians(vehicle.roll_gradient_deg_per_g) / G * ay
+        y0 = axle.design_guess(hp)
+        y_in = axle.roll_solver(y0, roll, hp)
+        y_out = axle.roll_solver(y0, -roll, hp)
+        # the outer wheel is the mirror image: its ISO-W inclination is minus its corner's
+        gamma_in, gamma_out = axle.inclination(hp, y_in, roll), -axle.inclination(hp, y_out, -roll)
+        fz_in, fz_out = vertical_loads_n(vehicle, ay)
+        # the inclinations the tyre feels: none for a tyre without camber input, or forced to zero
+        tyre_in, tyre_out = (gamma_in, gamma_out) if tyre.feels_inclination else (0.0, 0.0)
+        slip_p = m.vertcat(ay, tyre_in, tyre_out) if tyre.camber_input else ay
+        alpha = slip_rf(alpha0, slip_p)
+        slip_residual = m.fabs(slip_g(alpha, slip_p))
+        fy_in, mz_in = tyre.loads(fz_in, alpha, tyre_in, "inner", m)
+        fy_out, mz_out = tyre.loads(fz_out, alpha, tyre_out, "outer", m)
+        # inner = left: Fy toward the turn centre is outboard (-y); mirrored outer: inboard
+        c_in = axle.corner_values(hp, y_in, roll, m.vertcat(-fy_in, fz_in, mz_in))
+        c_out = axle.corner_values(hp, y_out, -roll, m.vertcat(fy_out, fz_out, -mz_out))
+        steer = m.sign(c_in["steer_rate_rad_per_m"])
+        coordinate = axle.held_coordinate
+        return {
+            "rack_force_N": -steer * (c_in["q_work_N"] - c_out["q_work_N"]),
+            "rack_force_moment_N": -steer * (c_in["q_moment_N"] - c_out["q_moment_N"]),
+            "slip_deg": alpha,
+            "travel_inner_mm": 1e3 * c_in["travel_m"],
+            "travel_outer_mm": 1e3 * c_out["travel_m"],
+            "fz_inner_N": fz_in, "fz_outer_N": fz_out, "fy_inner_N": fy_in, "fy_outer_N": fy_out,
+            "mz_inner_Nm": mz_in, "mz_outer_Nm": mz_out,
+            "strut_inner_mm": 1e3 * coordinate(y_in),
+            "strut_outer_mm": 1e3 * coordinate(y_out),
+            # a sum, not fmax: fmax would hide a NaN from one wheel behind the other's number
+            "residual": c_in["residual"] + c_out["residual"] + slip_residual,
+            "inclination_inner_deg": gamma_in * _DEG,
+            "inclination_outer_deg": gamma_out * _DEG,
+            "slip_residual": slip_residual,  # in units of the axle weight m g
+        }  # fmt: skip

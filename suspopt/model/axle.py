@@ -34,12 +34,10 @@ from suspopt.corners.base import (
     state_pose,
     state_strut_length,
 )  # fmt: skip
-from suspopt.loadcases.steady_turn import G, axle_lateral_force_n, vertical_loads_n, wheel_loads
 
 TOL_M = 1e-12  # Newton stopping tolerance on the residual's inf-norm [m]: well below round-off of mm
 ACCEPT_M = 1e-9  # a solution whose residual exceeds this is reported as failed [m] (1 nm)
 MAX_ITER = 60  # Newton iterations; a converging solve needs fewer than 10
-SLIP_TOL = 1e-14  # slip residual, in units of the axle weight m g: round-off level
 
 POINT = m.Layout(
     "rack_force_N", "rack_force_moment_N", "slip_deg", "travel_inner_mm", "travel_outer_mm",
@@ -47,7 +45,6 @@ POINT = m.Layout(
     "strut_inner_mm", "strut_outer_mm", "residual", "inclination_inner_deg", "inclination_outer_deg",
     "slip_residual",
 )  # fmt: skip
-POINT_OUTPUTS = POINT.names
 # the rack force at one ay, its derivative in ay and the point's residual: what locating the
 # maximum needs (one formulation for the batch search, the nested rootfinder, the inverse NLP
 # and the local sensitivities)
@@ -56,14 +53,21 @@ CORNER = m.Layout("q_work_N", "q_moment_N", "steer_rate_rad_per_m", "travel_m", 
 
 
 class AxleGraph:
-    """CasADi functions of one problem; hardpoints ``hp`` (n_hp = 3 x points, m) are an input everywhere."""
+    """CasADi functions of one problem; hardpoints ``hp`` (n_hp = 3 x points, m) are an input everywhere.
+
+    The corner functions live here; the equations of the operating point are the load case's
+    (``problem.load_case``), which reads ``vehicle``, ``tyre``, ``max_iter`` and
+    ``held_coordinate`` and calls the solvers below.
+    """
+
+    max_iter = MAX_ITER
+    held_coordinate = staticmethod(state_strut_length)
 
     def __init__(self, problem, side: str = "left"):
         v = problem.vehicle
         self.problem = problem
-        self.mass_kg = v.front_axle_mass_kg
+        self.vehicle, self.tyre, self.load_case = v, problem.tyre, problem.load_case
         self.loaded_radius_m = v.loaded_radius_mm * 1e-3
-        self.roll_per_mps2 = math.radians(v.roll_gradient_deg_per_g) / G
         kind = corners.get(problem.suspension).corner
         self.n_hp = kind.n_coordinates
         hp = m.sym("hp", self.n_hp)
@@ -179,7 +183,7 @@ class AxleGraph:
         x_s = -m.solve(m.jacobian(closure, x), m.jacobian(closure, s))
         x_s = m.substitute(x_s, s, 0)
         n = ground_normal(roll)
-        if self.problem.tyre_file is None:  # the thesis' loads act along the body's lateral
+        if self.tyre.lateral_axis == "body":  # the thesis' loads act along the body's lateral
             lat = ground_inboard(roll, self.inboard)
         else:  # ISO-W: the lateral force acts along the wheel's own y_W, on the ground
             a = c.spin_axis(x)
@@ -222,22 +226,12 @@ class AxleGraph:
         gamma = m.asin(m.dot(self.corner.spin_axis(state_pose(y)), ground_normal(roll)))
         return m.Function("inclination", [self.hp, y, roll], [gamma])
 
-    # -- the axle at one lateral acceleration --------------------------------------------------
+    # -- the axle at one operating point: the load case's equations ---------------------------
 
     @cached_property
     def slip_solver(self):
-        """(residual, rootfinder) of the common slip angle: both tyres' Fy sum to m ay.
-
-        The parameter is ay, and with an MF 6.1 tyre also the inclinations (inner, outer) [rad].
-        """
-        alpha, ay, gammas = m.sym("alpha"), m.sym("ay"), m.sym("gammas", 2)
-        if self.problem.tyre_file is None:
-            fy, p = axle_lateral_force_n(self.problem, ay, alpha, m), ay
-        else:
-            fy = axle_lateral_force_n(self.problem, ay, alpha, m, (gammas[0], gammas[1]))
-            p = m.vertcat(ay, gammas)
-        g = m.Function("slip_g", [alpha, p], [(fy - self.mass_kg * ay) / (self.mass_kg * G)])
-        return g, m.rootfinder("slip", g, tol=SLIP_TOL, max_iter=MAX_ITER)
+        """(residual, rootfinder) of the load case's slip angle (:meth:`LoadCase.slip_solver`)."""
+        return self.load_case.slip_solver(self)
 
     @cached_property
     def point(self):
@@ -248,48 +242,9 @@ class AxleGraph:
         )
 
     def point_expression(self, hp, ay, alpha0) -> dict:
-        """The axle at one lateral acceleration, symbolic: a dict of the POINT quantities.
-
-        ``alpha0`` is the slip angle Newton starts from: at or below the root (see
-        :meth:`suspopt.loadcase.SlipTable.start`).
-        """
-        prob = self.problem
-        slip_g, slip_rf = self.slip_solver
-        roll = self.roll_per_mps2 * ay
-        y0 = self.design_guess(hp)
-        y_in = self.roll_solver(y0, roll, hp)
-        y_out = self.roll_solver(y0, -roll, hp)
-        # the outer wheel is the mirror image: its ISO-W inclination is minus its corner's
-        gamma_in, gamma_out = self.inclination(hp, y_in, roll), -self.inclination(hp, y_out, -roll)
-        fz_in, fz_out = vertical_loads_n(prob, ay)
-        # the inclinations the tyre feels: none for the Pacejka '87 tables (they take no camber)
-        felt = prob.tyre_file is not None and prob.tyre_inclination == "kinematics"
-        tyre_in, tyre_out = (gamma_in, gamma_out) if felt else (0.0, 0.0)
-        slip_p = ay if prob.tyre_file is None else m.vertcat(ay, tyre_in, tyre_out)
-        alpha = slip_rf(alpha0, slip_p)
-        slip_residual = m.fabs(slip_g(alpha, slip_p))
-        fy_in, mz_in = wheel_loads(prob, fz_in, alpha, tyre_in, "inner", m)
-        fy_out, mz_out = wheel_loads(prob, fz_out, alpha, tyre_out, "outer", m)
-        # inner = left: Fy toward the turn centre is outboard (-y); mirrored outer: inboard
-        c_in = self.corner_values(hp, y_in, roll, m.vertcat(-fy_in, fz_in, mz_in))
-        c_out = self.corner_values(hp, y_out, -roll, m.vertcat(fy_out, fz_out, -mz_out))
-        steer = m.sign(c_in["steer_rate_rad_per_m"])
-        return {
-            "rack_force_N": -steer * (c_in["q_work_N"] - c_out["q_work_N"]),
-            "rack_force_moment_N": -steer * (c_in["q_moment_N"] - c_out["q_moment_N"]),
-            "slip_deg": alpha,
-            "travel_inner_mm": 1e3 * c_in["travel_m"],
-            "travel_outer_mm": 1e3 * c_out["travel_m"],
-            "fz_inner_N": fz_in, "fz_outer_N": fz_out, "fy_inner_N": fy_in, "fy_outer_N": fy_out,
-            "mz_inner_Nm": mz_in, "mz_outer_Nm": mz_out,
-            "strut_inner_mm": 1e3 * state_strut_length(y_in),
-            "strut_outer_mm": 1e3 * state_strut_length(y_out),
-            # a sum, not fmax: fmax would hide a NaN from one wheel behind the other's number
-            "residual": c_in["residual"] + c_out["residual"] + slip_residual,
-            "inclination_inner_deg": gamma_in * (180.0 / math.pi),
-            "inclination_outer_deg": gamma_out * (180.0 / math.pi),
-            "slip_residual": slip_residual,  # in units of the axle weight m g
-        }  # fmt: skip
+        """The axle at one lateral acceleration, symbolic: a dict of the POINT quantities, as the
+        problem's load case writes them (:meth:`LoadCase.point_expression`)."""
+        return self.load_case.point_expression(self, hp, ay, alpha0)
 
     @cached_property
     def max_condition(self):

@@ -16,7 +16,6 @@ import numpy as np
 
 from suspopt.core import maths as m
 from suspopt.core.geometry import CONVENTIONS
-from suspopt.loadcases.steady_turn import SlipTable
 from suspopt.model.axle import ACCEPT_M, MAX_CONDITION, POINT, AxleGraph, design_factor_expressions
 
 log = logging.getLogger("suspopt")
@@ -73,7 +72,7 @@ class Engine:
     def __init__(self, problem, threads: int | None = None, compiled: bool = False):
         self.problem = problem
         self.graph = AxleGraph(problem)
-        self.slip = SlipTable.build(problem)
+        self.slip = problem.load_case.start_table(problem.vehicle, problem.tyre, problem.source)
         self.threads = threads or default_threads()
         self._maps: dict = {}
         factors = [

@@ -37,10 +37,15 @@ CasADi symbols; no Python branch depends on a value, so one code serves the grap
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from types import SimpleNamespace
+from typing import ClassVar
 
 import numpy as np
 
+from suspopt.core.validate import finite
+from suspopt.errors import ProblemError
+from suspopt.tyres.base import TyreModel, magic
 from suspopt.tyres.tir import TyreFile
 
 EPSILON = 1e-6  # MF-Tyre's guard against division by zero (MFeval: epsilon = 1e-6)
@@ -58,6 +63,99 @@ class SteadyState:
     mzr: object  # residual aligning moment Mzr [N·m]
 
 
+INCLINATIONS = ("kinematics", "zero")  # camber from the wheel's pose, or forced to zero to compare
+
+
+@dataclass(frozen=True)
+class MF61(TyreModel):
+    """A tyre of a TNO/TYDEX property file (FITTYP 61 or 62), in ISO-W axes (docs/model.md §4.2).
+
+    The file describes the tyre on the side its TYRESIDE names; the other wheel runs its mirror
+    image, Fy(a, g) = -Fy_file(-a, -g), Mz(a, g) = -Mz_file(-a, -g). The ISO slip angle is minus
+    suspopt's slip, and Fy along +y_W points toward the centre of a left turn on both wheels.
+    """
+
+    kind: ClassVar[str] = "mf61"
+    label: ClassVar[str] = "MF 6.1"
+    keys: ClassVar[frozenset] = frozenset({"file", "inflation_pressure_pa", "inclination"})
+    camber_input: ClassVar[bool] = True
+    lateral_axis: ClassVar[str] = "wheel"
+
+    file: TyreFile
+    inflation_pressure_pa: float | None = None  # default the file's INFLPRES
+    inclination: str = "kinematics"
+
+    def __post_init__(self):
+        if not isinstance(self.inclination, str) or self.inclination not in INCLINATIONS:
+            raise ProblemError(
+                f"tyre.inclination: {self.inclination!r} is not one of {', '.join(INCLINATIONS)}"
+            )
+        if self.inflation_pressure_pa is not None:
+            finite("tyre.inflation_pressure_pa", self.inflation_pressure_pa, low=1e4, high=1e7)
+
+    @property
+    def feels_inclination(self) -> bool:
+        return self.inclination == "kinematics"
+
+    def loads(self, fz_n, slip_deg, gamma_rad, wheel: str, xp=np, moment: bool = True):
+        alpha = -slip_deg * (np.pi / 180.0)
+        side = "inner" if self.file.tyreside == "LEFT" else "outer"
+        pressure = self.inflation_pressure_pa
+        if wheel == side:
+            out = steady_state(self.file, fz_n, alpha, gamma_rad, pressure, xp=xp)
+            return out.fy, out.mz
+        out = steady_state(self.file, fz_n, -alpha, -gamma_rad, pressure, xp=xp)
+        return -out.fy, -out.mz
+
+    def source_key(self) -> str:
+        return f"tyre.file ({self.file.source})"
+
+    def to_toml(self) -> list[str]:
+        import json
+
+        path = json.dumps(str(Path(self.file.source).resolve()))  # JSON strings are TOML basic strings
+        lines = ["", "[tyre]", 'model = "mf61"', f"file = {path}"]
+        if self.inflation_pressure_pa is not None:
+            lines.append(f"inflation_pressure_pa = {float(self.inflation_pressure_pa)!r}")
+        if self.inclination != "kinematics":
+            lines.append(f'inclination = "{self.inclination}"')
+        return lines
+
+    @classmethod
+    def from_toml(cls, table: dict, source: str) -> MF61:
+        for key in ("lateral", "aligning"):
+            if key in table:
+                raise ProblemError(f"tyre.{key}: an MF 6.1 tyre takes its coefficients from its file")
+        if "file" not in table:
+            raise ProblemError('tyre.file: missing (model = "mf61" needs a .tir property file)')
+        if not isinstance(table["file"], str) or not table["file"]:
+            raise ProblemError(f"tyre.file: expected a file name, got {table['file']!r}")
+        from suspopt.tyres.tir import read_tir
+
+        pressure = table.get("inflation_pressure_pa")
+        if pressure is not None:
+            pressure = finite("tyre.inflation_pressure_pa", pressure)
+        return cls(
+            file=read_tir(tyre_path(table["file"], source)),
+            inflation_pressure_pa=pressure,
+            inclination=table.get("inclination", "kinematics"),
+        )
+
+
+def tyre_path(name: str, source: str) -> Path:
+    """A tyre file named in a problem file: beside it, else among the tyres shipped with suspopt."""
+    from importlib import resources
+
+    here = Path(source).parent if not source.startswith("<") else Path(".")
+    path = Path(name) if Path(name).is_absolute() else here / name
+    if path.exists():
+        return path
+    shipped = resources.files("suspopt").joinpath("data", "tyres", Path(name).name)
+    if shipped.is_file():
+        return Path(str(shipped))
+    raise ProblemError(f"tyre.file: {name}: no such file (looked in {here} and among suspopt's tyres)")
+
+
 def _ops(xp):
     if_else = getattr(xp, "if_else", None) or np.where
 
@@ -68,11 +166,6 @@ def _ops(xp):
         return xp.fmin(e, 1.0)
 
     return sign_nz, cap
-
-
-def _magic(b, c, d, e, x, xp):
-    bx = b * x
-    return d * xp.sin(c * xp.atan(bx - e * (bx - xp.atan(bx))))
 
 
 def steady_state(tyre: TyreFile, fz, alpha, gamma, pressure=None, *, vx=None, xp=np) -> SteadyState:
@@ -114,7 +207,7 @@ def steady_state(tyre: TyreFile, fz, alpha, gamma, pressure=None, *, vx=None, xp
         ey = (q.PEY1 + q.PEY2 * dfz) * (1 + q.PEY5 * g**2 - (q.PEY3 + q.PEY4 * g) * sign_nz(alpha_y))
         ey = cap(ey * q.LEY)
         by = kya / (cy * dy + EPSILON * sign_nz(dy))
-        return _magic(by, cy, dy, ey, alpha_y, xp) + svy, kya, shy, svy, by, cy
+        return magic(by, cy, dy, ey, alpha_y, xp) + svy, kya, shy, svy, by, cy
 
     fy, kya, shy, svy, by, cy = fy0(gamma)
     fy_g0 = fy0(0.0 * gamma)[0]  # Fy0 at gamma = 0, for the trail's moment (4.E74 with Gyk = 1)
@@ -129,7 +222,7 @@ def steady_state(tyre: TyreFile, fz, alpha, gamma, pressure=None, *, vx=None, xp
     kappa_x = (q.PHX1 + q.PHX2 * dfz) * q.LHX  # kappa + SHx with kappa = 0
     svx = fz * (q.PVX1 + q.PVX2 * dfz) * q.LVX * lmux
     ex = cap((q.PEX1 + q.PEX2 * dfz + q.PEX3 * dfz**2) * (1 - q.PEX4 * xp.sign(kappa_x)) * q.LEX)
-    fx0 = _magic(bx, cx, dx, ex, kappa_x, xp) + svx
+    fx0 = magic(bx, cx, dx, ex, kappa_x, xp) + svx
     exa = cap(q.REX1 + q.REX2 * dfz)
     bxa = (q.RBX1 + q.RBX3 * gamma**2) * q.LXAL  # cos(atan(RBX2 kappa)) = 1
     shxa = q.RHX1
