@@ -14,7 +14,7 @@ import pytest
 from suspopt.cli import main
 from suspopt.core.geometry import STEERING_AXIS_FACTORS
 from suspopt.errors import ProblemError
-from suspopt.statistics.analysis import TRANSFER_R2, cross_type, out_of_type_r2
+from suspopt.statistics.cross_type import TRANSFER_R2, cross_type, out_of_type_r2
 
 ROOT = Path(__file__).resolve().parents[1]
 SIX = list(STEERING_AXIS_FACTORS)

@@ -10,8 +10,9 @@ from analysis_tables import synthetic_table
 
 from suspopt.errors import ProblemError
 from suspopt.report.analysis import write_report
-from suspopt.statistics.analysis import analyze, thesis_design_range
+from suspopt.statistics.analysis import analyze
 from suspopt.statistics.regression import vif
+from suspopt.statistics.table import thesis_design_range
 from suspopt.studies.designs import make_design
 
 

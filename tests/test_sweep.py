@@ -15,7 +15,7 @@ import suspopt.studies.sweep.run as sweep_module
 from suspopt import evaluate
 from suspopt.cli import main
 from suspopt.corners.hardpoints import THESIS_FACTORS
-from suspopt.statistics.analysis import THESIS_TABLE_5_4
+from suspopt.statistics.with_model import THESIS_TABLE_5_4
 from suspopt.studies.sweep.run import sweep
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -331,7 +331,6 @@ def write_report(a, out_dir, source: str = "") -> dict:
         if t is not None:
             t.to_csv(out / f"{name}.csv", index=name == "local")
     figs = _figures(a, out)
-    a.figures = figs
     text = _reading(a)
     resp = a.responses[0]
     md = [
@@ -525,7 +524,7 @@ def _transfer_sentence(ct, row, unit_bias: str) -> str:
 
 
 def _cross_reading(ct) -> dict:
-    from suspopt.statistics.analysis import COLLINEAR_VIF, TRANSFER_R2
+    from suspopt.statistics.cross_type import COLLINEAR_VIF, TRANSFER_R2
 
     r = {}
     t, labels = ct.transfer, ct.labels
@@ -669,7 +668,7 @@ def _cross_reading(ct) -> dict:
 
 
 def _verdict_rule(verdict: str, limit: str) -> str:
-    from suspopt.statistics.analysis import VERDICTS
+    from suspopt.statistics.cross_type import VERDICTS
 
     return VERDICTS[verdict].format(limit=limit)
 

@@ -39,6 +39,11 @@ def r2_class(r2: float) -> str:
     return "suspicious"
 
 
+def too_many_terms(terms: int, rows: int) -> bool:
+    """More terms than half the rows: a model here is fitted on at least two rows per term."""
+    return terms > rows // 2
+
+
 def _term_name(combo, centres) -> str:
     parts = []
     for name, power in sorted({c: combo.count(c) for c in combo}.items(), key=lambda kv: combo.index(kv[0])):
