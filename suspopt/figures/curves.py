@@ -29,7 +29,8 @@ def new_figure(nrows: int = 1, ncols: int = 1, *, figsize, **subplots):
     return fig, fig.subplots(nrows, ncols, **subplots)
 
 
-def _save(fig, path: Path, tight: bool = False) -> Path:
+def save(fig, path: Path, tight: bool = False) -> Path:
+    """Write the figure to ``path`` as PNG; ``tight`` lays it out to fit its labels."""
     path.parent.mkdir(parents=True, exist_ok=True)
     if tight:  # for rotated tick labels and colour bars, where fixed margins would clip
         fig.tight_layout()
@@ -61,7 +62,7 @@ def _rack_force_figures(draw, out_dir, prefix, title, legend=False, axes=None):
         ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
         if legend:
             ax.legend(fontsize=8)
-        paths.append(_save(fig, Path(out_dir) / f"{prefix}_{name}.png"))
+        paths.append(save(fig, Path(out_dir) / f"{prefix}_{name}.png"))
     return paths
 
 
@@ -109,7 +110,7 @@ def castor_scatter(castor_deg, max_rack_force_n, out_dir):
     ax.set_ylabel("max rack force [N]")
     ax.set_title("Castor against maximum rack force", **TITLE)
     ax.grid(True, alpha=0.4)
-    return _save(fig, Path(out_dir) / "castor_vs_max_rack_force.png")
+    return save(fig, Path(out_dir) / "castor_vs_max_rack_force.png")
 
 
 # the files sweep_figures writes, in its order (a sweep clears them when it starts anew)

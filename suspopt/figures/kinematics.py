@@ -27,7 +27,7 @@ def _grid(rows: int, cols: int, size):
 
 def _save(fig, path: Path, title: str) -> Path:
     fig.suptitle(title)
-    return plots._save(fig, path, tight=True)
+    return plots.save(fig, path, tight=True)
 
 
 def bump_figure(df, out_dir, title="") -> Path:
