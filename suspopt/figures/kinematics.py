@@ -25,7 +25,7 @@ def _grid(rows: int, cols: int, size):
     return fig, axes.ravel()
 
 
-def _save(fig, path: Path, title: str) -> Path:
+def _save_titled(fig, path: Path, title: str) -> Path:
     fig.suptitle(title)
     return plots.save(fig, path, tight=True)
 
@@ -39,7 +39,7 @@ def bump_figure(df, out_dir, title="") -> Path:
         ax.set_xlabel(label, fontsize=9)
         ax.set_ylabel("bump travel [mm] (contact point)", fontsize=8)
         ax.grid(True, alpha=0.4)
-    return _save(fig, Path(out_dir) / "kinematics.png", title or "Kinematics over bump travel")
+    return _save_titled(fig, Path(out_dir) / "kinematics.png", title or "Kinematics over bump travel")
 
 
 def steering_figure(df, out_dir, title="") -> Path:
@@ -61,7 +61,7 @@ def steering_figure(df, out_dir, title="") -> Path:
     for ax in axes:
         ax.set_xlabel("rack travel [mm] (+ toward +y)", fontsize=9)
         ax.grid(True, alpha=0.4)
-    return _save(fig, Path(out_dir) / "steering.png", title or "Steering: rack sweep")
+    return _save_titled(fig, Path(out_dir) / "steering.png", title or "Steering: rack sweep")
 
 
 def roll_figure(df, out_dir, title="") -> Path:
@@ -84,4 +84,4 @@ def roll_figure(df, out_dir, title="") -> Path:
     for ax in axes:
         ax.set_xlabel("body roll [deg] (+ right side up)", fontsize=9)
         ax.grid(True, alpha=0.4)
-    return _save(fig, Path(out_dir) / "roll.png", title or "Body roll on flat ground")
+    return _save_titled(fig, Path(out_dir) / "roll.png", title or "Body roll on flat ground")
