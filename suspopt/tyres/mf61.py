@@ -177,3 +177,14 @@ def lateral_force(tyre: TyreFile, fz, alpha, gamma, pressure=None, *, xp=np):
 def aligning_moment(tyre: TyreFile, fz, alpha, gamma, pressure=None, *, xp=np):
     """Mz [N·m] (ISO-W) at load [N], slip angle [rad], inclination [rad], pressure [Pa]."""
     return steady_state(tyre, fz, alpha, gamma, pressure, xp=xp).mz
+
+
+def curve_table(tyre: TyreFile, fz_n, slip_deg, camber_deg, pressure_pa=None):
+    """Fy and Mz (ISO-W) at every load [N], inclination [deg] and slip angle [deg], the slip varying
+    fastest: a pandas DataFrame of fz_N, slip_deg, camber_deg, fy_N, mz_Nm."""
+    import pandas as pd  # here: the rest of the module needs numpy only
+
+    grid = np.array([(f, s, g) for f in fz_n for g in camber_deg for s in slip_deg])
+    r = steady_state(tyre, grid[:, 0], np.radians(grid[:, 1]), np.radians(grid[:, 2]), pressure_pa)
+    return pd.DataFrame({"fz_N": grid[:, 0], "slip_deg": grid[:, 1], "camber_deg": grid[:, 2],
+                         "fy_N": r.fy, "mz_Nm": r.mz})  # fmt: skip
