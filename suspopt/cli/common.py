@@ -1,0 +1,74 @@
+"""What several commands share: the problem and offset options, the convention option, input checks.
+
+Importing this module must stay cheap (no numpy, pandas or CasADi): every command's parser uses it.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from suspopt.errors import ProblemError
+
+# suspopt.core.geometry.CONVENTIONS, written out: that module loads CasADi (tests/test_cli_defaults.py)
+CONVENTIONS = ("iso", "thesis")
+
+
+def add_problem_args(parser) -> None:
+    """The optional problem file and the repeatable ``--offset NAME=MM``."""
+    parser.add_argument(
+        "problem",
+        nargs="?",
+        default=None,
+        help="problem TOML (default: embedded thesis problem)",
+    )
+    parser.add_argument(
+        "--offset",
+        action="append",
+        metavar="NAME=MM",
+        help="hardpoint offset, e.g. h3_dz_mm=10 (repeatable)",
+    )
+
+
+def add_convention_arg(parser) -> None:
+    """``--convention``, the design-factor sign convention."""
+    parser.add_argument("--convention", choices=CONVENTIONS, default=CONVENTIONS[0])
+
+
+def output_dir(path, key: str) -> Path:
+    """:func:`suspopt.io.problem.output_dir`, imported when a command runs: ``suspopt sweep`` starts
+    its figure process before numpy loads."""
+    from suspopt.io.problem import output_dir as checked
+
+    return checked(path, key)
+
+
+def parse_offsets(items) -> dict:
+    """The ``--offset NAME=VALUE`` options as ``{name: millimetres}``, each name checked."""
+    from suspopt.corners.hardpoints import parse_offset_name
+
+    offsets = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep:
+            raise ProblemError(f"--offset {item!r}: expected NAME=VALUE, e.g. h3_dz_mm=10")
+        parse_offset_name(name)
+        if name in offsets:
+            raise ProblemError(f"--offset {name}: given twice; give each offset once")
+        try:
+            offsets[name] = float(value)
+        except ValueError:
+            raise ProblemError(f"--offset {name}: {value!r} is not a number of millimetres") from None
+        if not math.isfinite(offsets[name]):
+            raise ProblemError(f"--offset {name}: must be a finite number of millimetres, got {value}")
+    return offsets
+
+
+def finite_option(option: str, value: float, *, positive: bool = False) -> float:
+    """``value`` of ``option`` if finite (and, with ``positive``, above zero millimetres)."""
+    if not math.isfinite(value):
+        raise ProblemError(f"{option}: must be a finite number, got {value}")
+    if positive and value <= 0:
+        raise ProblemError(f"{option}: must be a positive number of millimetres, got {value:g}")
+    return value

@@ -1,0 +1,120 @@
+"""``suspopt inverse``: IPOPT finds hardpoint offsets that meet target performance."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from suspopt.cli.common import add_convention_arg, add_problem_args, output_dir, parse_offsets
+from suspopt.errors import ProblemError, check_int
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser("inverse", help="IPOPT finds hardpoint offsets that meet target performance")
+    add_problem_args(p)
+    p.add_argument("--targets", metavar="TARGETS.toml", help="targets, constraints and design space")
+    p.add_argument("--starts", type=int, default=8, help="multi-start count")
+    p.add_argument("--seed", type=int, default=0)
+    add_convention_arg(p)
+    p.add_argument(
+        "--tolerances",
+        metavar="T.toml",
+        help="hardpoint tolerances for scatter requirements (sigmas, sigma_max) and the sigma report",
+    )
+    p.add_argument(
+        "--monte-carlo",
+        type=int,
+        default=200,  # DEFAULT_MONTE_CARLO of suspopt.studies.optimise.inverse, which loads CasADi
+        metavar="N",
+        help="samples of the Monte Carlo check at the solution (with --tolerances; 0: none)",
+    )
+    p.add_argument("--out", default="results/inverse", metavar="DIR")
+    return p
+
+
+def run(args) -> int:
+    from suspopt.io.problem import load_problem
+    from suspopt.studies.optimise.inverse import inverse, write_outputs
+    from suspopt.studies.optimise.targets import load_targets
+    from suspopt.studies.tolerance import check_monte_carlo
+
+    if not args.targets:
+        raise ProblemError("--targets: a targets file is required (see problems/targets_example.toml)")
+    # the library's checks, under the options' names and before any file is read
+    check_int("--starts", args.starts, 1)
+    check_int("--seed", args.seed, 0)
+    check_monte_carlo("--monte-carlo", args.monte_carlo)
+    if args.problem and (Path(args.out) / "problem.toml").resolve() == Path(args.problem).resolve():
+        raise ProblemError(
+            f"--out {args.out}: inverse writes its optimised problem.toml there, which is the problem "
+            f"file given ({args.problem}); choose another --out"
+        )
+    problem = load_problem(args.problem).with_offsets(parse_offsets(args.offset))
+    targets = load_targets(args.targets)
+    tol = None
+    if args.tolerances:
+        from suspopt.studies.tolerance import load_tolerances
+
+        tol = load_tolerances(args.tolerances, problem.suspension)
+    elif targets.robust:
+        from suspopt.studies.optimise.inverse import _needs_tolerances
+
+        raise ProblemError(_needs_tolerances(targets))
+    out = output_dir(args.out, "--out")  # every input read; the computation not yet started
+    result = inverse(problem, targets, starts=args.starts, seed=args.seed, convention=args.convention,
+                     tolerances=tol, monte_carlo=args.monte_carlo)  # fmt: skip
+    write_outputs(result, problem, out)
+    _print_result(result, args.starts, args.tolerances)
+    print(f"wrote {out / 'inverse.json'}")
+    return {"solved": 0, "unreachable": 3}.get(result.status, 1)
+
+
+def _num(v) -> str:
+    return "-" if v is None else f"{v:.4f}"
+
+
+def _print_result(result, starts: int, tolerances: str | None) -> None:
+    """The outcome: the runs, the design, each target and, with tolerances, its scatter."""
+    runs = [s for s in result.starts if s["ipopt_status"] != "not run"]
+    ok = sum(s["ipopt_status"] == "Solve_Succeeded" for s in runs)
+    rejected = sum(not s["accepted"] for s in runs)
+    print(f"{result.status}: {result.message}")
+    print(
+        f"{starts} starts, {len(runs)} IPOPT runs ({ok} converged, {rejected} rejected by the "
+        f"forward check), {result.iterations} IPOPT iterations, {result.wall_time_s:.2f} s"
+    )
+    if result.chosen:
+        print(f"design: {result.chosen}")
+    if result.offsets_mm:
+        print("offsets: " + ", ".join(f"{k}={v:+.3f}" for k, v in result.offsets_mm.items()))
+    for e in result.targets:
+        want = f"{e['target']:g}" if "target" in e else f"[{e['min']}, {e['max']}]"
+        if want == "[None, None]":
+            want = "any"  # a bare scatter requirement
+        got = "failed" if e["achieved"] is None else f"{e['achieved']:.4f}"
+        verdict = "met" if e["met"] else "MISSED"
+        if e.get("sigmas") is not None:
+            want += f" +-{e['sigmas']:g}s"
+        if e.get("sigma_max") is not None:
+            want += f" s<={e['sigma_max']:g}"
+        print(f"  {e['kind']:<10s} {e['name']:<28s} want {want:<16s} got {got:<12s} {verdict}")
+    if result.scatter:
+        mc = result.scatter.get("monte_carlo")
+        head = f"scatter under {tolerances}: sigma first order"
+        if mc:
+            head += f", Monte Carlo ({mc['samples']} samples, seed {mc['seed']}, {mc['failed']} failed)"
+        print(head)
+        for e in result.targets:
+            line = f"  {e['name']:<28s} sigma {_num(e['sigma'])}"
+            if mc:
+                line += f"  MC mean {_num(e['mean_monte_carlo'])} sigma {_num(e['sigma_monte_carlo'])}"
+            if e.get("band") is not None:
+                lo, hi = e["band"]
+                verdict = "inside" if e["band_inside"] else "OUTSIDE"
+                line += f"  band +-{e['sigmas']:g}s [{lo:.4f}, {hi:.4f}] {verdict}"
+                if e.get("band_monte_carlo") is not None:
+                    lo, hi = e["band_monte_carlo"]
+                    share = 100 * e["inside_share_monte_carlo"]
+                    line += f", MC band [{lo:.4f}, {hi:.4f}], {share:.1f} % of the samples in range"
+            print(line)
+    for a in result.active:
+        print(f"  active: {a.get('bound', a.get('constraint'))} at its {a['at']}")

@@ -1,0 +1,55 @@
+"""``suspopt tolerance``: first-order (and Monte Carlo) scatter of the design factors and SPPs under
+hardpoint tolerances."""
+
+from __future__ import annotations
+
+from suspopt.cli.common import add_convention_arg, add_problem_args, output_dir, parse_offsets
+from suspopt.errors import ProblemError
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "tolerance", help="scatter of design factors and SPPs under hardpoint tolerances"
+    )
+    add_problem_args(p)
+    p.add_argument("--tolerances", metavar="T.toml", help="one standard deviation per coordinate [mm]")
+    p.add_argument("--monte-carlo", type=int, default=0, metavar="N", help="also N normal samples")
+    p.add_argument("--seed", type=int, default=0, help="seed of the Monte Carlo samples")
+    add_convention_arg(p)
+    p.add_argument("--out", default="results/tolerance", metavar="DIR")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the Monte Carlo samples on Dask: local:N or tcp://host:8786")  # fmt: skip
+    return p
+
+
+def run(args) -> int:
+    from suspopt.io.problem import load_problem
+    from suspopt.studies.tolerance import (
+        ModelFailure,
+        check_monte_carlo,
+        load_tolerances,
+        tolerance,
+        write_outputs,
+    )
+
+    if not args.tolerances:
+        raise ProblemError("--tolerances: a tolerances file is required (problems/tolerances_example.toml)")
+    check_monte_carlo("--monte-carlo", args.monte_carlo)
+    problem = load_problem(args.problem)
+    tol = load_tolerances(args.tolerances, problem.suspension)
+    out = output_dir(args.out, "--out")  # every input read; the computation not yet started
+    try:
+        result = tolerance(problem, tol, offsets=parse_offsets(args.offset), monte_carlo=args.monte_carlo,
+                           seed=args.seed, convention=args.convention, scheduler=args.scheduler)  # fmt: skip
+    except ModelFailure as exc:
+        print(f"FAILED: {exc}")
+        return 1
+    paths = write_outputs(result, out)
+    print(f"{problem.name}  ({problem.source}), tolerances {args.tolerances}")
+    print(result.table())
+    if result.samples is not None:
+        print(f"Monte Carlo: {len(result.samples)} samples, seed {args.seed}, {result.failed_samples} failed")
+    if not result.agree:
+        print("WARNING: the linearised chain does not reproduce the forward model's values")
+    print("wrote " + ", ".join(map(str, paths)))
+    return 0

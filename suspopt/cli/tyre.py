@@ -1,0 +1,93 @@
+"""``suspopt tyre``: Fy and Mz of a .tir file against slip, per load and camber: tyre.csv and tyre.png
+(ISO-W axes)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from suspopt.cli.common import output_dir
+from suspopt.errors import ProblemError
+
+MAX_POINTS = 100_000  # a grid larger than this is a typo, not a tyre check
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser("tyre", help="Fy and Mz of a .tir tyre file against slip, CSV and PNG (ISO-W)")
+    p.add_argument("file", metavar="FILE.tir", help="TYDEX property file, Magic Formula 6.1 or 6.2")
+    p.add_argument("--fz", default=None, metavar="N,...", help="loads [N] (default FNOMIN x 0.5, 1, 1.5)")
+    p.add_argument(
+        "--slip",
+        default="-15:15:0.5",
+        metavar="DEG,... | A:B:STEP",
+        help="slip angles [deg]; a value starting with '-' needs '=', e.g. --slip=-15:15:0.5",
+    )
+    p.add_argument(
+        "--camber", default="0", metavar="DEG,...", help="inclination angles [deg], e.g. --camber=-2,0,2"
+    )
+    p.add_argument("--pressure", type=float, default=None, metavar="PA", help="pressure (default INFLPRES)")
+    p.add_argument("--out", default="results/tyre", metavar="DIR")
+    return p
+
+
+def _numbers(text: str, option: str) -> list:
+    """The comma-separated finite numbers of ``option``."""
+    values = []
+    for item in text.split(","):
+        try:
+            v = float(item)
+        except ValueError:
+            raise ProblemError(f"{option}: {item.strip()!r} is not a number") from None
+        if not math.isfinite(v):
+            raise ProblemError(f"{option}: must be finite numbers, got {item.strip()}")
+        values.append(v)
+    return values
+
+
+def _slips(text: str) -> list:
+    """``--slip``: a list of angles, or FROM:TO:STEP with both ends included."""
+    import numpy as np
+
+    if ":" not in text:
+        return _numbers(text, "--slip")
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise ProblemError(f"--slip {text!r}: a range is FROM:TO:STEP in degrees, e.g. -15:15:0.5")
+    a, b, step = _numbers(",".join(parts), "--slip")
+    if step <= 0 or b < a:
+        raise ProblemError(f"--slip {text!r}: needs FROM <= TO and a positive STEP")
+    n = int(math.floor((b - a) / step * (1 + 1e-12) + 1e-9))
+    if n + 1 > MAX_POINTS:
+        raise ProblemError(f"--slip {text!r}: more than {MAX_POINTS} slip angles")
+    return list(np.round(a + step * np.arange(n + 1), 12))
+
+
+def run(args) -> int:
+    import os
+
+    from suspopt.figures.tyre import tyre_curves
+    from suspopt.tyres.mf61 import curve_table
+    from suspopt.tyres.tir import read_tir
+
+    tyre = read_tir(args.file)
+    fz = _numbers(args.fz, "--fz") if args.fz else [tyre.fnomin_n * k for k in (0.5, 1.0, 1.5)]
+    if min(fz) <= 0:
+        raise ProblemError(f"--fz: loads must be positive newtons, got {min(fz):g}")
+    slip = _slips(args.slip)
+    camber = _numbers(args.camber, "--camber")
+    pressure = tyre.inflation_pressure_pa if args.pressure is None else args.pressure
+    if not (math.isfinite(pressure) and pressure > 0):
+        raise ProblemError(f"--pressure: must be a positive number of pascals, got {pressure:g}")
+    if len(fz) * len(slip) * len(camber) > MAX_POINTS:
+        raise ProblemError(f"--fz/--slip/--camber: more than {MAX_POINTS} points")
+    out = output_dir(args.out, "--out")
+
+    df = curve_table(tyre, fz, slip, camber, pressure)
+    tmp = out / ".tyre.csv.tmp"
+    df.to_csv(tmp, index=False)
+    os.replace(tmp, out / "tyre.csv")  # atomic: a reader never sees half a table
+    name = Path(args.file).name
+    title = f"{name}: FITTYP {tyre.fittyp}, TYRESIDE {tyre.tyreside}, {pressure / 1e3:g} kPa, ISO-W axes"
+    tyre_curves(df, out / "tyre.png", title=title)
+    print(f"wrote {out / 'tyre.csv'} and {out / 'tyre.png'} ({len(df)} points)")
+    return 0
