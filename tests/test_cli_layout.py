@@ -140,3 +140,20 @@ def test_sweep_results_reading(tmp_path):
     assert population_labels(["mcpherson", "double_wishbone"], [a, b]) == ["mcpherson", "double_wishbone"]
     assert population_labels(["mcpherson", "mcpherson"], [a, b]) == ["mcpherson (a)", "mcpherson (b)"]
     assert population_labels(["m", "m"], [a, c]) == ["m (a) 1", "m (a) 2"]
+
+
+def test_a_chunk_failed_on_dask_is_exit_1_and_other_runtime_errors_propagate(tmp_path, monkeypatch, capsys):
+    from suspopt.cli import main
+    from suspopt.studies.sweep import run
+    from suspopt.studies.sweep.dask import ChunkFailed
+
+    def failing(*args, **kwargs):
+        raise error
+
+    monkeypatch.setattr(run, "sweep", failing)
+    error = ChunkFailed("a chunk of the offsets failed on the cluster (boom)")
+    assert main(["sweep", "--out", str(tmp_path / "a")]) == 1
+    assert capsys.readouterr().err == "error: a chunk of the offsets failed on the cluster (boom)\n"
+    error = RuntimeError("not a chunk")
+    with pytest.raises(RuntimeError, match="not a chunk"):
+        main(["sweep", "--out", str(tmp_path / "b")])
