@@ -90,7 +90,7 @@ def write_time(chunks: Path, rows: int) -> float:
     """Seconds to write one chunk of ``rows`` configurations (rows and curves files), as the client does."""
     import pyarrow.parquet as pq
 
-    from suspopt.studies.sweep.run import _write_atomic
+    from suspopt.io.files import write_parquet_atomic
 
     names = sorted(chunks.glob("rows_*.parquet"))
     r = pd.concat([pq.read_table(f).to_pandas() for f in names])[:rows]
@@ -101,8 +101,8 @@ def write_time(chunks: Path, rows: int) -> float:
     times = []
     for _ in range(5):
         t = time.perf_counter()
-        _write_atomic(c, out / "c.parquet", {"chunk": 0})
-        _write_atomic(r, out / "r.parquet", {"chunk": 0})
+        write_parquet_atomic(c, out / "c.parquet", {b"suspopt": json.dumps({"chunk": 0}).encode()})
+        write_parquet_atomic(r, out / "r.parquet", {b"suspopt": json.dumps({"chunk": 0}).encode()})
         times.append(time.perf_counter() - t)
     return statistics.median(times)
 

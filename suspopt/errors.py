@@ -6,6 +6,7 @@ A model that cannot be solved for a given geometry or load is not an exception: 
 """
 
 import numbers
+import signal
 
 
 class ProblemError(ValueError):
@@ -26,3 +27,19 @@ def check_int(name: str, value, low: int, high: int | None = None) -> int:
         want = f"an integer >= {low}" if high is None else f"an integer in {low}..{high}"
         raise ProblemError(f"{name}: must be {want}, got {value if is_int else repr(value)}")
     return int(value)
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """A sweep stopped by a signal, after its last chunk was written; ``signum`` names the signal."""
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(f"sweep interrupted by {signal.Signals(signum).name}")
+
+
+class WorkerMismatch(RuntimeError):
+    """A worker runs another suspopt or model version than the client (raised on the worker)."""
+
+
+class ChunkFailed(RuntimeError):
+    """A chunk failed on the cluster on every attempt; the finished chunks are on disk."""

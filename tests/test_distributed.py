@@ -18,7 +18,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-import suspopt.studies.sweep.run as sweep_module
+import suspopt.studies.sweep.local as local_module
 from suspopt.cli import main
 from suspopt.errors import ProblemError
 from suspopt.studies.sweep.run import sweep
@@ -156,8 +156,8 @@ def test_local_cluster_gives_the_local_sweep_row_for_row(tmp_path, problem, refe
     assert 1 <= info["max_in_flight"] <= 4 * 2  # the window: four per worker thread
     # the local engine takes these chunks as its own: resuming computes nothing
     calls = []
-    real = sweep_module.evaluate_chunk
-    monkeypatch.setattr(sweep_module, "evaluate_chunk", lambda *a, **k: calls.append(1) or real(*a, **k))
+    real = local_module.evaluate_chunk
+    monkeypatch.setattr(local_module, "evaluate_chunk", lambda *a, **k: calls.append(1) or real(*a, **k))
     again = sweep(problem, **SMALL, out=tmp_path, resume=True)
     assert calls == []
     pd.testing.assert_frame_equal(again, rows, check_exact=True)
@@ -224,8 +224,8 @@ def test_ctrl_c_keeps_the_finished_chunks_and_resumes(tmp_path, problem, referen
     kept = len(list((tmp_path / "chunks").glob("rows_*.parquet")))
     assert 2 <= kept < 24 and not (tmp_path / "manifest.json").exists()
     calls = []
-    real = sweep_module.evaluate_chunk
-    monkeypatch.setattr(sweep_module, "evaluate_chunk", lambda *a, **k: calls.append(1) or real(*a, **k))
+    real = local_module.evaluate_chunk
+    monkeypatch.setattr(local_module, "evaluate_chunk", lambda *a, **k: calls.append(1) or real(*a, **k))
     rows = sweep(problem, **design, out=tmp_path, resume=True)  # resumed by the local engine
     assert len(calls) == 24 - kept
     want = pd.read_parquet(reference / "long" / "sweep.parquet").set_index("config_id")
@@ -295,11 +295,12 @@ def test_a_returned_chunk_is_checked_as_a_chunk_read_back_from_disk(problem):
     from suspopt.studies.designs import make_design
     from suspopt.studies.sweep.chunks import evaluate_chunk
     from suspopt.studies.sweep.dask import ClusterRun
-    from suspopt.studies.sweep.run import _ChunkRun, _factors_for
+    from suspopt.studies.sweep.run import factors_for
+    from suspopt.studies.sweep.store import ChunkStore
 
-    table = make_design("lhs", _factors_for(problem, None), range_mm=20, samples=8, seed=1)
+    table = make_design("lhs", factors_for(problem, None), range_mm=20, samples=8, seed=1)
     table.index = pd.RangeIndex(len(table), name="config_id")
-    run = _ChunkRun(None, problem, table, None, 4, "iso", "plan")
+    run = ChunkStore(problem, table, None, 4, "plan")
     cluster = ClusterRun(None, "test", run, [None, None], convention="iso", compiled=False, threads=1)
     rows, curves = evaluate_chunk(engine_for(problem), problem, run.part(1), "iso")
     genuine = {"chunk": 1, "rows": rows, "curves": curves}
@@ -351,12 +352,13 @@ def test_a_sweep_without_scheduler_never_imports_dask(tmp_path):
 def test_offsets_travel_as_toml_text_that_reads_back_to_the_same_problem(problem):
     from suspopt.io.problem import load_problem
     from suspopt.studies.sweep import dask as dist
+    from suspopt.studies.sweep.dask_worker import problem_from_payload
 
     for p in (problem.with_offsets({"h3_dz_mm": 0.1, "h8_dy_mm": -1 / 3}),
               load_problem(ROOT / "problems" / "lotus_double_wishbone.toml")):  # fmt: skip
-        text = dist._problem_payload(p)
+        text = dist.problem_payload(p)
         assert isinstance(text, str)  # not the pickled dataclass
-        back = dist._problem(text)
+        back = problem_from_payload(text)
         assert back.model_key() == p.model_key() and back.hardpoints_mm == p.hardpoints_mm
 
 

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import suspopt.studies.sweep.run as sweep_module
+import suspopt.studies.sweep.local as local_module
 from suspopt import evaluate
 from suspopt.cli import main
 from suspopt.corners.hardpoints import THESIS_FACTORS
@@ -71,7 +71,7 @@ def test_vectorised_path_equals_evaluate(thesis512, problem):
 
 
 def _stop_after(monkeypatch, n_chunks):
-    real = sweep_module.evaluate_chunk
+    real = local_module.evaluate_chunk
     calls = {"n": 0}
 
     def interrupting(*args, **kwargs):
@@ -80,7 +80,7 @@ def _stop_after(monkeypatch, n_chunks):
         calls["n"] += 1
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(sweep_module, "evaluate_chunk", interrupting)
+    monkeypatch.setattr(local_module, "evaluate_chunk", interrupting)
 
 
 def test_interrupted_sweep_resumes_to_the_same_table(tmp_path, problem, monkeypatch):
@@ -93,8 +93,8 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path, problem, monkeypa
     assert len(list((tmp_path / "cut" / "chunks").glob("rows_*.parquet"))) == 3
     with monkeypatch.context() as mp:
         calls = []
-        real = sweep_module.evaluate_chunk
-        mp.setattr(sweep_module, "evaluate_chunk", lambda *a, **k: calls.append(1) or real(*a, **k))
+        real = local_module.evaluate_chunk
+        mp.setattr(local_module, "evaluate_chunk", lambda *a, **k: calls.append(1) or real(*a, **k))
         resumed = sweep(problem, out=tmp_path / "cut", resume=True, **kw)
     assert len(calls) == 8 - 3  # only the missing chunks were computed
     pd.testing.assert_frame_equal(resumed, whole)

@@ -14,10 +14,12 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-import suspopt.studies.sweep.run as sweep_module
+import suspopt.studies.sweep.local as local_module
+import suspopt.studies.sweep.outputs as outputs_module
+import suspopt.studies.sweep.store as store_module
 from suspopt.cli import main
-from suspopt.errors import ProblemError
-from suspopt.studies.sweep.run import SweepInterrupted, sweep
+from suspopt.errors import ProblemError, SweepInterrupted
+from suspopt.studies.sweep.run import sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = dict(design="lhs", samples=24, range_mm=15, seed=1, chunk_size=8)  # three chunks
@@ -26,8 +28,8 @@ SMALL = dict(design="lhs", samples=24, range_mm=15, seed=1, chunk_size=8)  # thr
 def _counting(monkeypatch):
     """Count the chunks evaluated from now on."""
     calls = []
-    real = sweep_module.evaluate_chunk
-    monkeypatch.setattr(sweep_module, "evaluate_chunk", lambda *a, **k: calls.append(1) or real(*a, **k))
+    real = local_module.evaluate_chunk
+    monkeypatch.setattr(local_module, "evaluate_chunk", lambda *a, **k: calls.append(1) or real(*a, **k))
     return calls
 
 
@@ -82,7 +84,7 @@ def test_failed_configurations_are_flagged_in_the_curves(tmp_path, problem, monk
 def test_a_signal_inside_a_chunk_waits_for_the_chunk(tmp_path, problem, monkeypatch):
     whole = sweep(problem, out=tmp_path / "whole", **SMALL)
     before = signal.getsignal(signal.SIGINT)
-    real = sweep_module.evaluate_chunk
+    real = local_module.evaluate_chunk
     calls = []
 
     def signalling(*a, **k):
@@ -91,7 +93,7 @@ def test_a_signal_inside_a_chunk_waits_for_the_chunk(tmp_path, problem, monkeypa
             os.kill(os.getpid(), signal.SIGINT)
         return real(*a, **k)
 
-    monkeypatch.setattr(sweep_module, "evaluate_chunk", signalling)
+    monkeypatch.setattr(local_module, "evaluate_chunk", signalling)
     with pytest.raises(SweepInterrupted) as info:
         sweep(problem, out=tmp_path / "cut", **SMALL)
     assert info.value.signum == signal.SIGINT and isinstance(info.value, KeyboardInterrupt)
@@ -101,20 +103,20 @@ def test_a_signal_inside_a_chunk_waits_for_the_chunk(tmp_path, problem, monkeypa
         "curves_00000.parquet", "curves_00001.parquet", "rows_00000.parquet", "rows_00001.parquet",
     ]  # fmt: skip
     assert len(calls) == 2  # the chunk in flight was finished and written, no further one begun
-    monkeypatch.setattr(sweep_module, "evaluate_chunk", real)
+    monkeypatch.setattr(local_module, "evaluate_chunk", real)
     calls = _counting(monkeypatch)
     pd.testing.assert_frame_equal(sweep(problem, out=tmp_path / "cut", resume=True, **SMALL), whole)
     assert len(calls) == 1
 
 
 def test_an_ignored_signal_stays_ignored(tmp_path, problem, monkeypatch):
-    real = sweep_module.evaluate_chunk
+    real = local_module.evaluate_chunk
 
     def signalling(*a, **k):
         os.kill(os.getpid(), signal.SIGTERM)
         return real(*a, **k)
 
-    monkeypatch.setattr(sweep_module, "evaluate_chunk", signalling)
+    monkeypatch.setattr(local_module, "evaluate_chunk", signalling)
     before = signal.signal(signal.SIGTERM, signal.SIG_IGN)  # as under nohup-like launchers
     try:
         assert len(sweep(problem, out=tmp_path, **SMALL)) == 24
@@ -125,18 +127,18 @@ def test_an_ignored_signal_stays_ignored(tmp_path, problem, monkeypatch):
 
 def test_a_signal_while_finishing_leaves_a_resumable_sweep(tmp_path, problem, monkeypatch):
     whole = sweep(problem, out=tmp_path / "whole", **SMALL)
-    real = sweep_module._figures
+    real = outputs_module.draw_figures
 
     def signalling(*args):
         os.kill(os.getpid(), signal.SIGTERM)
         return real(*args)
 
-    monkeypatch.setattr(sweep_module, "_figures", signalling)
+    monkeypatch.setattr(outputs_module, "draw_figures", signalling)
     with pytest.raises(SweepInterrupted) as info:
         sweep(problem, out=tmp_path / "cut", **SMALL)
     assert info.value.signum == signal.SIGTERM
     assert not (tmp_path / "cut" / "manifest.json").exists()  # not a finished sweep
-    monkeypatch.setattr(sweep_module, "_figures", real)
+    monkeypatch.setattr(outputs_module, "draw_figures", real)
     calls = _counting(monkeypatch)
     pd.testing.assert_frame_equal(sweep(problem, out=tmp_path / "cut", resume=True, **SMALL), whole)
     assert len(calls) == 0 and (tmp_path / "cut" / "manifest.json").exists()
@@ -231,7 +233,7 @@ def test_a_new_sweep_removes_the_previous_sweeps_outputs(tmp_path, problem, monk
     (tmp_path / "notes.txt").write_text("the user's own file")
     old_files = json.loads((tmp_path / "manifest.json").read_text())["files"]
     assert len(old_files) == 6
-    real = sweep_module.evaluate_chunk
+    real = local_module.evaluate_chunk
     calls = []
 
     def stop_in_second(*a, **k):
@@ -240,7 +242,7 @@ def test_a_new_sweep_removes_the_previous_sweeps_outputs(tmp_path, problem, monk
         calls.append(1)
         return real(*a, **k)
 
-    monkeypatch.setattr(sweep_module, "evaluate_chunk", stop_in_second)
+    monkeypatch.setattr(local_module, "evaluate_chunk", stop_in_second)
     with pytest.raises(KeyboardInterrupt):
         sweep(problem, out=tmp_path, **{**SMALL, "seed": 2})
     left = sorted(p.name for p in tmp_path.iterdir())
@@ -265,7 +267,7 @@ def test_a_new_sweep_keeps_other_files_and_the_problem_it_sweeps(tmp_path, probl
     again = load_problem(own / "problem.toml")
     text = (own / "problem.toml").read_text()
     monkeypatch.setattr(
-        sweep_module, "evaluate_chunk", lambda *a, **k: (_ for _ in ()).throw(KeyboardInterrupt)
+        local_module, "evaluate_chunk", lambda *a, **k: (_ for _ in ()).throw(KeyboardInterrupt)
     )
     with pytest.raises(KeyboardInterrupt):
         sweep(again, out=own, **{**SMALL, "samples": 8, "seed": 5})
@@ -364,7 +366,7 @@ def test_resume_reuses_valid_chunks_and_refuses_another_model_version(
     calls = _counting(monkeypatch)
     pd.testing.assert_frame_equal(sweep(problem, out=cut, resume=True, **SMALL), whole)
     assert len(calls) == 0  # every chunk was valid
-    monkeypatch.setattr(sweep_module, "MODEL_VERSION", "999")
+    monkeypatch.setattr(store_module, "MODEL_VERSION", "999")
     with pytest.raises(ProblemError, match=r"holds a different sweep \(differs in model_version\)"):
         sweep(problem, out=cut, resume=True, **SMALL)
     # an old plan without a model version is another model too
@@ -431,8 +433,8 @@ def no_computation(monkeypatch):
     def refuse(*a, **k):
         raise AssertionError("a chunk was computed before the options were checked")
 
-    monkeypatch.setattr(sweep_module, "evaluate_chunk", refuse)
-    monkeypatch.setattr(sweep_module, "engine_for", refuse)
+    monkeypatch.setattr(local_module, "evaluate_chunk", refuse)
+    monkeypatch.setattr(local_module, "engine_for", refuse)
 
 
 def _out_cases(tmp_path):

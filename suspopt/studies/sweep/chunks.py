@@ -1,8 +1,9 @@
 """One chunk of a sweep: offsets in, rows and long-format curves out (pure: no files).
 
-The local executor (:mod:`suspopt.studies.sweep.run`), the Dask worker
-(:mod:`suspopt.studies.sweep.dask`) and the Monte Carlo of :mod:`suspopt.studies.tolerance` all
-evaluate configurations through :func:`evaluate_chunk`, so a chunk is the same whoever computes it.
+The local executor (:mod:`suspopt.studies.sweep.local`), the Dask worker
+(:mod:`suspopt.studies.sweep.dask_worker`) and the Monte Carlo of :mod:`suspopt.studies.tolerance`
+all evaluate configurations through :func:`evaluate_chunk`, so a chunk is the same whoever
+computes it.
 """
 
 from __future__ import annotations

@@ -1,15 +1,16 @@
 """A sweep's chunks on a Dask cluster: ``sweep(..., scheduler="local:4" | "tcp://host:8786" | client)``.
 
-Only :func:`suspopt.sweeps.sweep` imports this module, and only when it is given a scheduler; Dask
-is imported inside the functions, so a sweep without one never loads it.
+Only :func:`suspopt.studies.sweep.run.sweep` and the tolerance Monte Carlo import this module,
+and only when given a scheduler; Dask is imported inside the functions, so a sweep without one
+never loads it. The worker's side is :mod:`suspopt.studies.sweep.dask_worker`.
 
 What runs where
     The client (the process that called ``sweep``) makes the design, reads the chunks already on
     disk, and sends each missing chunk to the cluster as a task: the problem as TOML text (the same
     text as the sweep's ``problem.toml``, machine-independent), the chunk's number and its offsets
     (a small table). A worker parses the problem once, builds or loads the compiled graph once per
-    process (:func:`suspopt.engine.engine_for` keeps it), evaluates the chunk with
-    :func:`suspopt.sweeps.evaluate_chunk` and sends back its rows and curves. The client checks
+    process (:func:`suspopt.model.engine.engine_for` keeps it), evaluates the chunk with
+    :func:`~suspopt.studies.sweep.chunks.evaluate_chunk` and sends back its rows and curves. The client checks
     them (config ids, offsets to the last bit, columns), writes the chunk's files atomically as it
     arrives, exactly as the local engine does, and so ``--resume``, the plan, the chunk files and
     the tables do not depend on what computed the chunks.
@@ -29,11 +30,12 @@ Faults
     :data:`CONNECT_TIMEOUT_S`, a cluster with no workers after :data:`WORKER_WAIT_S`, and workers
     that cannot import suspopt or run another version of it are a :class:`ProblemError`.
     SIGINT/SIGTERM: the chunks that have come back are written, the rest are cancelled, and
-    :class:`~suspopt.sweeps.SweepInterrupted` is raised as in a local sweep.
+    :class:`~suspopt.errors.SweepInterrupted` is raised as in a local sweep.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import re
@@ -44,7 +46,9 @@ import uuid
 from collections import Counter, deque
 from contextlib import contextmanager
 
-from suspopt.errors import ProblemError
+from suspopt.errors import ChunkFailed, ProblemError, WorkerMismatch
+from suspopt.studies.sweep.dask_worker import FAILED_TOPIC, run_chunk, worker_info
+from suspopt.studies.sweep.progress import progress_bar
 
 log = logging.getLogger("suspopt")
 CONNECT_TIMEOUT_S = 5.0  # an unreachable scheduler is an error after this long, not a hang
@@ -52,108 +56,7 @@ WORKER_WAIT_S = 60.0  # a cluster without workers (none yet, or all lost) for th
 IN_FLIGHT_PER_THREAD = 4  # tasks submitted per worker thread at a time
 RETRIES = 2  # Dask's retries of a task that raised
 RESUBMITS = 3  # the client's own resubmissions of a chunk whose task failed for good
-FAILED_TOPIC = "suspopt-failed-attempt"  # worker event: an attempt of a chunk raised
 MAX_LISTED_RETRIES = 1000  # the manifest lists this many retries, then only counts them
-
-
-class WorkerMismatch(RuntimeError):
-    """A worker runs another suspopt or model version than the client (raised on the worker)."""
-
-
-class ChunkFailed(RuntimeError):
-    """A chunk failed on the cluster on every attempt; the finished chunks are on disk."""
-
-
-# ----------------------------------------------------------------------------------------------
-# Worker side: one task evaluates one chunk
-
-_WORKER_LOCK = threading.Lock()  # CasADi calls hold the GIL anyway; one chunk at a time per process
-_PROBLEMS: dict = {}
-
-
-def _worker_address() -> str:
-    try:
-        from distributed import get_worker
-
-        return get_worker().address
-    except (ImportError, ValueError):  # not inside a Dask worker (a direct call)
-        return f"{socket.gethostname()}:{os.getpid()}"
-
-
-def _problem(spec_problem):
-    """The problem of a task: parsed from its TOML text once per process (cached by the text)."""
-    if not isinstance(spec_problem, str):
-        return spec_problem  # the frozen dataclass itself (only if its TOML did not round-trip)
-    if spec_problem not in _PROBLEMS:
-        import tomllib
-
-        from suspopt.io.problem import problem_from_dict
-
-        _PROBLEMS.clear()  # one sweep's problem at a time; a new one replaces it
-        _PROBLEMS[spec_problem] = problem_from_dict(tomllib.loads(spec_problem), "<sweep client>")
-    return _PROBLEMS[spec_problem]
-
-
-def worker_info() -> dict:
-    """What the client checks before it submits: versions, host and whether a C compiler is there."""
-    import platform
-    import shutil
-
-    import numpy
-    import pandas
-
-    from suspopt._version import MODEL_VERSION, __version__
-    from suspopt.core import maths as m
-
-    return {
-        "suspopt": __version__, "model_version": MODEL_VERSION, "python": platform.python_version(),
-        "casadi": m.version(), "numpy": numpy.__version__, "pandas": pandas.__version__,
-        "host": socket.gethostname(), "c_compiler": shutil.which(os.environ.get("CC", "gcc")) is not None,
-    }  # fmt: skip
-
-
-def run_chunk(spec: dict, k: int, offsets):
-    """Evaluate chunk ``k`` (its ``offsets`` table, indexed by config id) on this worker."""
-    from suspopt._version import MODEL_VERSION, __version__
-    from suspopt.model.engine import engine_for
-    from suspopt.studies.sweep.chunks import evaluate_chunk
-
-    address = _worker_address()
-    mine = (__version__, MODEL_VERSION)
-    theirs = (spec["suspopt_version"], spec["model_version"])
-    if mine != theirs:
-        raise WorkerMismatch(
-            f"worker {address} runs suspopt {mine[0]} (model version {mine[1]}), the client "
-            f"{theirs[0]} (model version {theirs[1]}): install the same suspopt on every worker"
-        )
-    try:
-        with _WORKER_LOCK:
-            t = time.perf_counter()
-            problem = _problem(spec["problem"])
-            engine = engine_for(problem, compiled=spec["compiled"])
-            setup = time.perf_counter() - t
-            engine.threads = spec["threads"]
-            t = time.perf_counter()
-            rows, curves = evaluate_chunk(engine, problem, offsets, spec["convention"])
-            seconds = time.perf_counter() - t
-    except Exception as exc:
-        try:  # tell the client; Dask may run the task again and would not say so
-            from distributed import get_worker
-
-            reason = f"{type(exc).__name__}: {exc}"[:300]
-            get_worker().log_event(FAILED_TOPIC, {"key": spec.get("key_prefix"), "chunk": k,
-                                                  "worker": address, "reason": reason})  # fmt: skip
-        except Exception:  # noqa: BLE001 - reporting must never hide the task's own error
-            pass
-        raise
-    return {
-        "chunk": k, "rows": rows, "curves": curves, "worker": address, "seconds": seconds,
-        "setup_s": setup, "compiled": engine.compiled, "threads": engine.threads,
-    }  # fmt: skip
-
-
-# ----------------------------------------------------------------------------------------------
-# Client side
 
 
 def task_spec(problem, *, convention: str, compiled: bool, threads: int, key_prefix: str) -> dict:
@@ -161,7 +64,7 @@ def task_spec(problem, *, convention: str, compiled: bool, threads: int, key_pre
     from suspopt._version import MODEL_VERSION, __version__
 
     return {
-        "problem": _problem_payload(problem), "convention": convention, "compiled": compiled,
+        "problem": problem_payload(problem), "convention": convention, "compiled": compiled,
         "threads": threads, "key_prefix": key_prefix, "suspopt_version": __version__,
         "model_version": MODEL_VERSION,
     }  # fmt: skip
@@ -355,7 +258,7 @@ def check_workers(client, label: str, wait_s: float = WORKER_WAIT_S) -> dict:
     return infos
 
 
-def _problem_payload(problem):
+def problem_payload(problem):
     """The problem as TOML text if it reads back to the same model and hardpoints, else itself."""
     import tomllib
 
@@ -372,12 +275,12 @@ def _problem_payload(problem):
 class ClusterRun:
     """The missing chunks of one sweep, computed on a Dask cluster and written as they arrive."""
 
-    def __init__(self, client, label: str, run, parts: list, *, convention: str, compiled: bool,
+    def __init__(self, client, label: str, store, parts: list, *, convention: str, compiled: bool,
                  threads: int | None):  # fmt: skip
-        self.client, self.label, self.run, self.parts = client, label, run, parts
+        self.client, self.label, self.store, self.parts = client, label, store, parts
         self.token = uuid.uuid4().hex[:10]
-        self.prefix = f"suspopt-{run.plan_hash}-{self.token}-"
-        self.spec = task_spec(run.problem, convention=convention, compiled=compiled, threads=threads or 1,
+        self.prefix = f"suspopt-{store.plan_hash}-{self.token}-"
+        self.spec = task_spec(store.problem, convention=convention, compiled=compiled, threads=threads or 1,
                               key_prefix=self.prefix)  # fmt: skip
         self.retries: list[dict] = []
         self.n_retries = 0
@@ -426,7 +329,7 @@ class ClusterRun:
 
     def _submit(self, k: int):
         attempt = self.resubmits[k]
-        part = self.run.part(k)
+        part = self.store.part(k)
         if self.t_first is None:
             self.t_first = time.perf_counter()
         return self.client.submit(run_chunk, self.spec, k, part, key=f"{self.prefix}{k}-{attempt}",
@@ -434,7 +337,7 @@ class ClusterRun:
 
     def _check(self, k: int, result) -> str | None:
         """Why a returned chunk is not chunk ``k`` of this sweep, or None (the check of a chunk
-        read from disk, :meth:`suspopt.sweeps._ChunkRun.mismatch`, on what the worker sent)."""
+        read from disk, :meth:`~suspopt.studies.sweep.store.ChunkStore.mismatch`, on what the worker sent)."""
         import pandas as pd
         import pyarrow as pa
 
@@ -449,7 +352,7 @@ class ClusterRun:
             return f"columns that cannot be stored ({type(exc).__name__}: {str(exc)[:80]})"
         if "config_id" not in curves.columns:
             return "its curves do not have the expected columns and types"
-        return self.run.mismatch(k, *schemas, rows, curves["config_id"].to_numpy())
+        return self.store.mismatch(k, *schemas, rows, curves["config_id"].to_numpy())
 
     def _accept(self, k: int, result) -> int:
         with self._lock:
@@ -457,7 +360,7 @@ class ClusterRun:
         if self.parts[k] is not None:  # exactly once: a second copy is never written
             log.warning("chunk %d came back twice; the second copy is ignored", k)
             return 0
-        self.run.write(k, result["rows"], result["curves"])
+        self.store.write(k, result["rows"], result["curves"])
         self.parts[k] = result["rows"]
         self.done += 1
         w = self.per_worker.setdefault(result["worker"], {"chunks": 0, "compute_s": 0.0, "setup_s": 0.0})
@@ -644,3 +547,37 @@ class ClusterRun:
             "per_worker": dict(sorted(self.per_worker.items())),
             "worker_environments": envs,
         }
+
+
+def connect_checked(stack: contextlib.ExitStack, scheduler, interrupts):
+    """A Dask client (closed with ``stack``), its label, the workers' info and the time it took."""
+    t = time.perf_counter()
+    client, label = stack.enter_context(connect(scheduler))
+    interrupts.check()
+    infos = check_workers(client, label)
+    interrupts.check()
+    return client, label, infos, time.perf_counter() - t
+
+
+def run_on_cluster(store, connection, *, progress: bool, design: str, interrupts, compiled: bool,
+                   workers: int | None, convention: str):  # fmt: skip
+    """Every chunk of ``store``, loaded or computed on Dask, in order; and the manifest's
+    ``distributed`` part. ``connection`` is what :func:`connect_checked` returned."""
+    import pandas as pd
+
+    client, label, infos, startup = connection
+    parts = store.load_all()
+    bar = progress_bar(progress, len(store.table), parts, design)
+    loaded = sum(p is not None for p in parts)
+    try:
+        cluster = ClusterRun(client, label, store, parts, convention=convention,
+                             compiled=compiled, threads=workers)  # fmt: skip
+        cluster.all(bar, interrupts)
+        extra = cluster.summary(loaded, startup, infos)
+    finally:
+        bar.close()
+    per_worker = extra["per_worker"].values()
+    # the graph ran compiled only if it did on every worker that computed a chunk (and on none
+    # if all chunks came from disk: then the flag says what was asked for)
+    extra["compiled"] = all(w["compiled"] for w in per_worker) if per_worker else compiled
+    return pd.concat(parts), extra

@@ -1,0 +1,36 @@
+"""The local executor of a sweep: the missing chunks computed one after the other in this process."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from suspopt.model.engine import engine_for
+from suspopt.studies.sweep.chunks import evaluate_chunk
+from suspopt.studies.sweep.progress import progress_bar
+
+
+def run_local(store, *, compiled: bool, workers: int | None, convention: str, progress: bool, design: str,
+              interrupts) -> tuple[pd.DataFrame, bool, int]:  # fmt: skip
+    """Every chunk of ``store``, loaded or computed here, in order; and whether the graph ran
+    compiled and on how many threads (for the manifest)."""
+    problem = store.problem
+    engine = engine_for(problem, compiled=compiled)
+    threads_before = engine.threads
+    engine.threads = workers or threads_before  # the engine is shared: restored below
+    try:
+        interrupts.check()
+        parts = store.load_all()
+        bar = progress_bar(progress, len(store.table), parts, design)
+        try:
+            for k in range(store.n_chunks):
+                if parts[k] is None:
+                    interrupts.check()
+                    rows, curves = evaluate_chunk(engine, problem, store.part(k), convention)
+                    store.write(k, rows, curves)
+                    parts[k] = rows
+                    bar.update(len(parts[k]))
+        finally:
+            bar.close()
+        return pd.concat(parts), engine.compiled, engine.threads
+    finally:
+        engine.threads = threads_before

@@ -1,0 +1,144 @@
+"""The outputs of a finished sweep: table, curves, problem, figures and, last, the manifest."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from suspopt.io.files import tmp_path_for, write_csv_atomic, write_parquet_atomic, write_text_atomic
+from suspopt.studies.sweep.store import META_KEY
+
+MAX_OVERLAID = 512  # curves drawn over each other in a figure; more are sampled down to this
+
+
+def finish(out: Path, problem, result, plan: dict, fmt: str, n_chunks: int, t0, compiled, threads,
+           interrupts, extra=None, figures=None):  # fmt: skip
+    """The table, curves, problem, figures and manifest of a complete sweep (manifest last)."""
+    from suspopt.io.problem import problem_to_toml
+
+    interrupts.check()
+    note = f"The problem of this sweep ({problem.source})"
+    write_text_atomic(problem_to_toml(problem, note), out / "problem.toml")
+    table_path = out / f"sweep.{fmt}"
+    if fmt == "parquet":
+        write_parquet_atomic(result.reset_index(), table_path)
+    else:
+        write_csv_atomic(result.reset_index(), table_path)
+    other = out / f"sweep.{'csv' if fmt == 'parquet' else 'parquet'}"
+    if other.exists():  # of the same sweep (the plan matched), but one table is enough
+        other.unlink()
+    interrupts.check()
+    _join_curves(out, n_chunks)
+    interrupts.check()
+    drawn = draw_figures(out, result, figures, interrupts)
+    interrupts.check()
+    manifest = {
+        **plan,
+        "format": fmt,
+        "rows": len(result),
+        "converged": int(result["converged"].sum()),
+        "failed": int((~result["converged"]).sum()),
+        "wall_time_s": round(time.perf_counter() - t0, 3),  # files and figures included
+        "compiled": compiled,
+        "threads": threads,
+        "chunks": n_chunks,
+        "files": [table_path.name, "curves.parquet", "problem.toml", *[f.name for f in drawn]],
+        "versions": versions(),
+    }
+    if extra is not None:  # chunks computed on Dask: what ran where, and every retry
+        manifest["distributed"] = extra
+    write_text_atomic(json.dumps(manifest, indent=2), out / "manifest.json")
+
+
+def _join_curves(out: Path, n_chunks: int):
+    """``curves.parquet``: the chunks' curves one after the other, without their chunk metadata."""
+    import pyarrow.parquet as pq
+
+    writer = None
+    curves_tmp = tmp_path_for(out / "curves.parquet")
+    for k in range(n_chunks):
+        part = pq.read_table(out / "chunks" / f"curves_{k:05d}.parquet")
+        meta = {key: v for key, v in (part.schema.metadata or {}).items() if key != META_KEY}
+        part = part.replace_schema_metadata(meta)  # the pandas part stays; the chunk's own goes
+        if writer is None:
+            writer = pq.ParquetWriter(curves_tmp, part.schema)
+        writer.write_table(part)
+    writer.close()
+    os.replace(curves_tmp, out / "curves.parquet")
+
+
+def versions() -> dict:
+    """The versions of suspopt, Python and the libraries the manifest records."""
+    import importlib
+    from importlib.metadata import PackageNotFoundError, version
+
+    from suspopt._version import __version__
+
+    def of(name):  # a module's own version if it is loaded, else its installed one (no import)
+        module = sys.modules.get(name)
+        if module is None:
+            try:
+                return version(name)
+            except PackageNotFoundError:  # installed without metadata: ask the module itself
+                module = importlib.import_module(name)
+        return module.__version__
+
+    return {
+        "suspopt": __version__, "python": platform.python_version(), "casadi": of("casadi"),
+        "numpy": np.__version__, "pandas": pd.__version__, "scipy": of("scipy"),
+        "matplotlib": of("matplotlib"),
+    }  # fmt: skip
+
+
+def figure_job(out: Path, result: pd.DataFrame) -> dict | None:
+    """The arrays the sweep's figures are drawn from (converged configurations only, at most
+    :data:`MAX_OVERLAID` of them), or None if none converged."""
+    import pyarrow.parquet as pq
+
+    ok = result.index[result["converged"].to_numpy()]
+    if len(ok) == 0:
+        return None
+    chosen = ok
+    if len(ok) > MAX_OVERLAID:
+        chosen = np.sort(np.random.default_rng(0).choice(ok, MAX_OVERLAID, replace=False))
+    curves = pq.read_table(out / "curves.parquet", filters=[("config_id", "in", list(map(int, chosen)))])
+    curves = curves.to_pandas()
+    notes = []
+    if len(chosen) != len(ok):
+        notes.append(f"{len(chosen)} of {len(ok)} shown")
+    failed = len(result) - len(ok)
+    if failed:
+        notes.append(f"{failed} of {len(result)} failed, left out")
+    wide = {  # one row per configuration, one column per ay point
+        x: curves.pivot(index="config_id", columns="ay_mps2", values=x).to_numpy()
+        for x in ("ay_mps2", "slip_deg", "rack_force_N")
+    }
+    rows = result[result["converged"]]
+    return {
+        "out_dir": str(out), "ay": wide["ay_mps2"], "slip": wide["slip_deg"],
+        "force": wide["rack_force_N"], "castor_deg": rows["castor_deg"].to_numpy(float),
+        "max_rack_force_n": rows["max_rack_force_N"].to_numpy(float),
+        "note": f" ({'; '.join(notes)})" if notes else "",
+    }  # fmt: skip
+
+
+def draw_figures(out: Path, result: pd.DataFrame, figures=None, interrupts=None):
+    """The sweep's figures: drawn by ``figures`` (a started :class:`~suspopt.figures.process.
+    FigureProcess`) if given, else here. Returns their paths; none if a signal came while the
+    helper drew (the caller's ``interrupts.check()`` then ends the sweep)."""
+    job = figure_job(out, result)
+    if job is None:
+        return []
+    if figures is not None:
+        signalled = None if interrupts is None else (lambda: interrupts.signum is not None)
+        return figures.draw(job, cancel=signalled) or []
+    from suspopt.figures.curves import sweep_figures
+
+    return sweep_figures(**job)

@@ -1,0 +1,241 @@
+"""The on-disk state of a sweep: its plan and its chunk files, and what may be resumed from them.
+
+``plan.json`` records what the sweep computes (see :func:`sweep_plan`); ``chunks/`` holds two
+Parquet files per chunk, rows and curves, each carrying its plan's hash and its chunk number in
+the schema metadata. :class:`ChunkStore` reads a chunk back only if it is exactly chunk ``k`` of
+this plan, and writes chunks atomically (curves first: a rows file marks a finished chunk).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from suspopt._version import MODEL_VERSION
+from suspopt.core.geometry import DESIGN_FACTORS
+from suspopt.errors import ProblemError
+from suspopt.figures.curves import SWEEP_FIGURE_FILES
+from suspopt.io.files import tmp_path_for, write_parquet_atomic, write_text_atomic
+from suspopt.model.performance import PERFORMANCE
+from suspopt.studies.sweep.chunks import CURVE_KEEP
+
+log = logging.getLogger("suspopt")
+META_KEY = b"suspopt"  # Parquet schema metadata of a chunk file: its plan and number
+OUTPUTS = (
+    "manifest.json",
+    "sweep.parquet",
+    "sweep.csv",
+    "curves.parquet",
+    "problem.toml",
+    *SWEEP_FIGURE_FILES,
+)
+
+
+def problem_fingerprint(problem) -> str:
+    """A short hash of what the sweep's numbers depend on: the hardpoints and the model's settings."""
+    parts = (sorted(problem.hardpoints_mm.items()), problem.model_key())
+    return hashlib.sha256(repr(parts).encode()).hexdigest()[:16]
+
+
+def plan_hash(plan: dict) -> str:
+    return hashlib.sha256(json.dumps(plan, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def sweep_plan(problem, table: pd.DataFrame, *, design, levels, samples, range_mm, seed, convention,
+               chunk_size) -> dict:  # fmt: skip
+    """What ``plan.json`` records: a resume with any of it different is refused."""
+    from suspopt._version import __version__
+
+    return {
+        "problem": problem.name, "problem_source": problem.source,
+        "problem_fingerprint": problem_fingerprint(problem), "design": design,
+        "factors": [c for c in table.columns if c != "phase"], "levels": levels,
+        "samples": samples, "range_mm": float(range_mm) if range_mm is not None else 10.0,
+        "seed": seed, "convention": convention, "chunk_size": chunk_size, "rows": len(table),
+        "model_version": MODEL_VERSION, "suspopt_version": __version__,
+    }  # fmt: skip
+
+
+def read_plan(plan_path: Path) -> dict:
+    """The plan at ``plan_path``; a :class:`ProblemError` if it is not a readable JSON object."""
+    try:
+        old = json.loads(plan_path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) else "not valid JSON"
+        raise ProblemError(
+            f"{plan_path}: not a readable sweep plan ({reason}); rerun without --resume to start "
+            "the sweep again"
+        ) from None
+    if not isinstance(old, dict):
+        raise ProblemError(
+            f"{plan_path}: not a sweep plan (a JSON object is expected); rerun without --resume "
+            "to start the sweep again"
+        )
+    return old
+
+
+def clear_outputs(out: Path, keep: Path | None = None):
+    """Remove the outputs of an earlier sweep in ``out``: only names a sweep writes, only if one
+    did (a plan or a manifest is there), and never ``keep`` (the problem file being swept)."""
+    if not ((out / "plan.json").exists() or (out / "manifest.json").exists()):
+        return
+    listed = []
+    try:
+        listed = json.loads((out / "manifest.json").read_text()).get("files", [])
+    except (OSError, ValueError, AttributeError):
+        pass
+    keep = keep.resolve() if keep is not None else None
+    removed = []
+    # the manifest first: from then on the directory no longer claims a finished sweep
+    for name in (*OUTPUTS, *[f for f in listed if isinstance(f, str) and "/" not in f and f[:1] != "."]):
+        for path in (out / name, tmp_path_for(out / name)):
+            if (path.is_file() or path.is_symlink()) and path.resolve() != keep:
+                path.unlink()
+                removed.append(path.name)
+    if (out / "chunks").is_dir():
+        shutil.rmtree(out / "chunks", ignore_errors=True)
+        removed.append("chunks/")
+    report = out / "analysis"
+    if (report / "report.html").exists() or (report / "report.md").exists():
+        shutil.rmtree(report, ignore_errors=True)
+        removed.append("analysis/")
+    for path in (out / "plan.json", tmp_path_for(out / "plan.json")):
+        if path.exists():
+            path.unlink()
+    log.info("%s: removed the earlier sweep's %s", out, ", ".join(removed) or "plan")
+
+
+def prepare_dir(out: Path, plan: dict, *, resume: bool, keep: Path | None) -> Path:
+    """Make ``out`` hold ``plan``: check the plan resumed, or clear an earlier sweep and write it
+    afresh (never removing ``keep``). Returns the chunk directory."""
+    plan_path = out / "plan.json"
+    if resume and plan_path.exists():
+        old = read_plan(plan_path)
+        if old != plan:
+            diff = sorted(k for k in {*plan, *old} if old.get(k) != plan.get(k))
+            raise ProblemError(
+                f"{out}: holds a different sweep (differs in {', '.join(diff)}); "
+                "rerun without --resume or choose another --out"
+            )
+    else:
+        if resume:
+            log.info("%s: no plan.json, nothing to resume: starting the sweep", out)
+        clear_outputs(out, keep=keep)
+    chunk_dir = out / "chunks"
+    chunk_dir.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(json.dumps(plan, indent=2), plan_path)
+    return chunk_dir
+
+
+class ChunkStore:
+    """The chunks of one sweep: which are on disk and valid, and writing the others as they come.
+
+    ``chunk_dir`` None: a sweep without a directory (nothing is read or written).
+    """
+
+    def __init__(self, problem, table: pd.DataFrame, chunk_dir: Path | None, chunk_size: int, plan_hash: str):
+        self.problem, self.table = problem, table
+        self.chunk_dir, self.chunk_size = chunk_dir, chunk_size
+        self.plan_hash = plan_hash
+        self.n_chunks = (len(table) + chunk_size - 1) // chunk_size
+
+    def part(self, k: int) -> pd.DataFrame:
+        """The offsets of chunk ``k``, indexed by config id."""
+        return self.table.iloc[k * self.chunk_size : (k + 1) * self.chunk_size]
+
+    def paths(self, k: int):
+        return self.chunk_dir / f"rows_{k:05d}.parquet", self.chunk_dir / f"curves_{k:05d}.parquet"
+
+    def meta(self, k: int) -> dict:
+        from suspopt._version import __version__
+
+        return {"plan": self.plan_hash, "chunk": k, "model_version": MODEL_VERSION, "suspopt": __version__}
+
+    def expected_schemas(self):
+        offsets = [(c, "int64" if c == "phase" else "double") for c in self.table.columns]
+        rows = [("config_id", "int64"), *offsets, *[(c, "double") for c in (*DESIGN_FACTORS, *PERFORMANCE)],
+                ("converged", "bool"), ("error", "string")]  # fmt: skip
+        curves = [("config_id", "int64"), *[(c, "double") for c in CURVE_KEEP], ("converged", "bool")]
+        return rows, curves
+
+    def mismatch(self, k: int, rows_schema, curves_schema, rows: pd.DataFrame, curve_ids) -> str | None:
+        """Why a chunk's content is not chunk ``k`` of this plan, or None.
+
+        The one check of a chunk's columns and types (Arrow schemas), config ids, offsets and
+        curve points, whether it was read back from disk (:meth:`load`) or returned by a Dask
+        worker (:mod:`suspopt.studies.sweep.dask`). ``rows`` holds ``config_id`` as a column.
+        """
+        given = (rows_schema, "rows"), (curves_schema, "curves")
+        for (schema, what), want in zip(given, self.expected_schemas(), strict=True):
+            # pandas writes text as string or large_string depending on its version: one type here
+            got = [(f.name, str(f.type).removeprefix("large_")) for f in schema]
+            if got != want:
+                return f"its {what} do not have the expected columns and types"
+        part = self.part(k)
+        ids = part.index.to_numpy()
+        if len(rows) != len(part) or not np.array_equal(rows["config_id"].to_numpy(), ids):
+            return f"it does not hold config ids {ids[0]}..{ids[-1]}"
+        if not np.array_equal(rows[list(part.columns)].to_numpy(), part.to_numpy()):
+            return "its offsets differ from the plan's design"
+        n_ay = len(self.problem.ay_grid_mps2)
+        if not np.array_equal(curve_ids, np.repeat(ids, n_ay)):
+            return f"its curves do not hold {n_ay} points of each of config ids {ids[0]}..{ids[-1]}"
+        return None
+
+    def load(self, k: int):
+        """The rows of chunk ``k`` from disk, or None (with a warning if a file was there)."""
+        rows_path, curves_path = self.paths(k)
+        if not rows_path.exists():
+            return None
+        reason = self._invalid(k, rows_path, curves_path)
+        if isinstance(reason, pd.DataFrame):
+            return reason
+        log.warning("%s: %s; computing chunk %d again", rows_path, reason, k)
+        return None
+
+    def load_all(self) -> list:
+        """The rows of every chunk on disk, None where one is missing or not of this plan."""
+        return [self.load(k) if self.chunk_dir else None for k in range(self.n_chunks)]
+
+    def _invalid(self, k, rows_path, curves_path):
+        """The chunk's rows if it belongs to this sweep, else the reason why not."""
+        import pyarrow.parquet as pq
+
+        if not curves_path.exists():
+            return f"its curves file {curves_path.name} is missing"
+        try:  # of the curves (n_ay rows per configuration) only the schema and the ids are read
+            rows_t = pq.read_table(rows_path)
+            curves_schema = pq.read_schema(curves_path)
+            curve_ids = pq.read_table(curves_path, columns=["config_id"]).column("config_id").to_numpy()
+        except Exception as exc:  # noqa: BLE001 - a damaged file may fail in many ways
+            return f"unreadable ({type(exc).__name__}: {str(exc)[:80]})"
+        for schema, what in ((rows_t.schema, "rows"), (curves_schema, "curves")):
+            try:
+                meta = json.loads((schema.metadata or {}).get(META_KEY, b"null"))
+            except ValueError:
+                meta = None
+            if meta != self.meta(k):
+                if not isinstance(meta, dict):
+                    return f"its {what} file carries no sweep metadata"
+                diff = sorted(key for key in self.meta(k) if meta.get(key) != self.meta(k)[key])
+                return f"its {what} file was written by another sweep or model (differs in {', '.join(diff)})"
+        rows = rows_t.to_pandas()
+        reason = self.mismatch(k, rows_t.schema, curves_schema, rows, curve_ids)
+        if reason is not None:
+            return reason
+        return rows.set_index("config_id")
+
+    def write(self, k: int, rows: pd.DataFrame, curves: pd.DataFrame):
+        """Chunk ``k``'s files (if the sweep has a directory), whatever computed them."""
+        if self.chunk_dir:
+            rows_path, curves_path = self.paths(k)
+            tag = {META_KEY: json.dumps(self.meta(k)).encode()}
+            # curves first: a rows file is the mark of a finished chunk
+            write_parquet_atomic(curves, curves_path, tag)
+            write_parquet_atomic(rows.reset_index(), rows_path, tag)
