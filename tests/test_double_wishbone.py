@@ -161,7 +161,7 @@ def test_sweep_inverse_and_analysis_end_to_end(dw, tmp_path):
     assert one.performance["max_rack_force_N"] == pytest.approx(table.iloc[5]["max_rack_force_N"], rel=1e-9)
     study = suspopt.analyze(table, responses=["max_rack_force_N"], degree=1)
     assert study.models.loc["max_rack_force_N", "r2"] > 0.5
-    from suspopt.studies.optimise.inverse import targets_from_dict
+    from suspopt.studies.optimise.targets import targets_from_dict
 
     base = suspopt.evaluate(dw).performance["max_rack_force_N"]
     targets = targets_from_dict({"targets": {"max_rack_force_N": round(base + 40.0, 1)}})

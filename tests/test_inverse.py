@@ -9,7 +9,8 @@ import pytest
 from suspopt import evaluate, load_problem
 from suspopt.cli import main
 from suspopt.errors import ProblemError
-from suspopt.studies.optimise.inverse import inverse, load_targets, targets_from_dict
+from suspopt.studies.optimise.inverse import inverse
+from suspopt.studies.optimise.targets import load_targets, targets_from_dict
 from suspopt.studies.sweep.run import sweep
 
 ROOT = Path(__file__).resolve().parents[1]

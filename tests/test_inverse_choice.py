@@ -13,7 +13,8 @@ import pytest
 from suspopt import evaluate
 from suspopt.errors import ProblemError
 from suspopt.model.evaluate import dense_curve
-from suspopt.studies.optimise.inverse import inverse, targets_from_dict
+from suspopt.studies.optimise.inverse import inverse
+from suspopt.studies.optimise.targets import targets_from_dict
 
 FACTORS = ("h3_dx_mm", "h3_dy_mm", "h3_dz_mm", "h4_dx_mm", "h4_dy_mm", "h4_dz_mm", "h8_dx_mm", "h8_dy_mm")
 WIDE = [f"{h}_d{c}_mm" for h in ("h3", "h4", "h8") for c in "xyz"] + ["h6_dx_mm", "h6_dy_mm", "h7_dy_mm"]

@@ -8,7 +8,7 @@ import pytest
 
 from suspopt.cli import main
 from suspopt.errors import ProblemError
-from suspopt.studies.optimise.inverse import load_targets, targets_from_dict
+from suspopt.studies.optimise.targets import load_targets, targets_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "problems" / "targets_example.toml"

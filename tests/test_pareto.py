@@ -6,8 +6,8 @@ import pytest
 
 from suspopt import ProblemError, evaluate
 from suspopt.cli import main
-from suspopt.studies.optimise.inverse import targets_from_dict
 from suspopt.studies.optimise.pareto import pareto, parse_objectives
+from suspopt.studies.optimise.targets import targets_from_dict
 
 OBJECTIVES = "max_rack_force_N:min,on_centre_rate_N_per_deg:max"
 # three free offsets, the other five held: a random cloud of 1500 designs covers a 3-D space well

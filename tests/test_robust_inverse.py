@@ -20,7 +20,9 @@ import pytest
 from suspopt.cli import main
 from suspopt.corners.hardpoints import offsets_of
 from suspopt.errors import ProblemError
-from suspopt.studies.optimise.inverse import _Nlp, inverse, load_targets, targets_from_dict
+from suspopt.studies.optimise.inverse import inverse
+from suspopt.studies.optimise.nlp import TargetNlp
+from suspopt.studies.optimise.targets import load_targets, targets_from_dict
 from suspopt.studies.tolerance import evaluate_offsets, load_tolerances
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -133,7 +135,7 @@ def test_nlp_sigma_of_the_maximums_ay_and_slip(problem, design):
     # theorem) and central differences of the forward model
     goals = {"constraints": {"ay_at_max_mps2": {"sigma_max": 1.0}, "slip_at_max_deg": {"sigma_max": 1.0}},
              "targets": {F: {"min": 1000, "sigmas": 3}}}  # fmt: skip
-    nlp = _Nlp(problem, targets_from_dict(goals), "iso", 10, tolerances=TOL)
+    nlp = TargetNlp(problem, targets_from_dict(goals), "iso", 10, tolerances=TOL)
     z = np.array([design.get(k, 0.0) for k in nlp.names]) / nlp.scale
     fwd = nlp.forward(z)[0]
     x = nlp.start_vector(z, fwd["values"]["ay_at_max_mps2"], False)

@@ -2,9 +2,10 @@
 
 Each objective is a design factor or performance parameter to minimise or maximise; both are
 written as minimisation of f_i = s_i q_i / scale_i (s_i = +1 for min, -1 for max, scale_i the
-base design's |q_i|). The NLP is the inverse design's (:class:`suspopt.inverse._Nlp`: the design
-space as bounds, the maximum rack force as a stationarity condition, the constraints of a
-targets file), with the objective and one more constraint:
+base design's |q_i|). The NLP is the inverse design's
+(:class:`~suspopt.studies.optimise.nlp.TargetNlp`: the design space as bounds, the maximum rack
+force as a stationarity condition, the constraints of a targets file), with the objective and
+one more constraint:
 
 - the anchors: A minimises f1 and B minimises f2, each from several starts (a seeded Latin
   hypercube, the base design first), the best forward-checked solution kept;
@@ -32,12 +33,13 @@ import pandas as pd
 from suspopt.core import maths as m
 from suspopt.corners.hardpoints import default_factors
 from suspopt.errors import ModelFailure, ProblemError, check_int
-from suspopt.studies.optimise.inverse import FEAS_TOL, _Nlp, _starts
+from suspopt.studies.optimise.nlp import TargetNlp, start_designs
 from suspopt.studies.optimise.targets import (
     DEFAULT_RANGE_MM,
+    FEAS_TOL,
     QUANTITIES,
     Targets,
-    _did_you_mean,
+    did_you_mean,
     for_suspension,
 )
 
@@ -76,7 +78,7 @@ def parse_objectives(text: str, option: str = "--objectives") -> tuple[Objective
         if name not in QUANTITIES:
             raise ProblemError(
                 f"{option}: {name!r} is no design factor or performance parameter"
-                f"{_did_you_mean(name, QUANTITIES)}"
+                f"{did_you_mean(name, QUANTITIES)}"
             )
         if not sep or sense not in SENSES:
             raise ProblemError(f"{option}: {item!r}: say NAME:min or NAME:max")
@@ -128,7 +130,7 @@ class _Front:
 
     def __init__(self, problem, objectives, targets: Targets, convention: str, max_iter: int):
         names = [o.name for o in objectives]
-        self.nlp = nlp = _Nlp(problem, targets, convention, max_iter, extra=names)
+        self.nlp = nlp = TargetNlp(problem, targets, convention, max_iter, extra=names)
         self.objectives = objectives
         base = nlp.forward(np.zeros(len(nlp.names)))[0]
         self.scales = []
@@ -238,7 +240,7 @@ def pareto(
     check_int("cloud", cloud, 0)
     front = _Front(problem, tuple(objectives), front_targets(problem, targets), convention, max_iter)
     nlp = front.nlp
-    z0 = _starts(nlp, starts, seed)
+    z0 = start_designs(nlp, starts, seed)
     fwd0 = nlp.forward(z0)
     a, its_a = front.anchor(0, z0, fwd0)
     b, its_b = front.anchor(1, z0, fwd0)

@@ -7,7 +7,8 @@ steering performance parameters, :data:`QUANTITIES`) with a value to hit (``valu
 (default: the thesis' eight offsets at +-10 mm). A range may carry a scatter requirement under
 hardpoint tolerances (``sigmas = k``: the band q +- k sigma inside the range; ``sigma_max``).
 Every mistake is one :class:`~suspopt.errors.ProblemError` that names the file and the key.
-:mod:`suspopt.inverse` solves for them; :mod:`suspopt.pareto` reuses them as constraints.
+:mod:`suspopt.studies.optimise.inverse` solves for them; :mod:`suspopt.studies.optimise.pareto`
+reuses them as constraints.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ from suspopt.io.problem import read_toml_file
 from suspopt.model.performance import QUANTITIES
 
 DEFAULT_RANGE_MM = 10.0  # half-width of a design-space offset the file does not bound
+FEAS_TOL = 1e-6  # scaled constraint violation accepted as feasible
+MAX_QUANTITIES = ("max_rack_force_N", "slip_at_max_deg", "ay_at_max_mps2")  # of the curve's maximum
 
 
 @dataclass(frozen=True)
@@ -78,7 +81,8 @@ def _is_number(v) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def _did_you_mean(name: str, choices) -> str:
+def did_you_mean(name: str, choices) -> str:
+    """A hint naming the closest of ``choices`` to a misspelt ``name`` ("" if none is close)."""
     close = difflib.get_close_matches(name, list(choices), n=1, cutoff=0.6)
     return f"; did you mean {close[0]!r}?" if close else ""
 
@@ -110,7 +114,7 @@ def _range(where: str, spec, keys=("min", "max")) -> tuple[float | None, float |
     if unknown:
         raise ProblemError(
             f"{where}: unknown key {unknown[0]!r} (expected {', '.join(keys)})"
-            f"{_did_you_mean(unknown[0], keys)}"
+            f"{did_you_mean(unknown[0], keys)}"
         )
     lo, hi = spec.get("min"), spec.get("max")
     for k, v in (("min", lo), ("max", hi)):
@@ -124,7 +128,7 @@ def _range(where: str, spec, keys=("min", "max")) -> tuple[float | None, float |
 def _quantity(where: str, name: str):
     if name not in QUANTITIES:
         raise ProblemError(
-            f"{where}.{name}: no such quantity{_did_you_mean(name, QUANTITIES)} (targets and "
+            f"{where}.{name}: no such quantity{did_you_mean(name, QUANTITIES)} (targets and "
             f"constraints take design factors and performance parameters: {', '.join(QUANTITIES)})"
         )
 
@@ -150,7 +154,7 @@ def _scatter(where: str, spec: dict) -> tuple[dict, float | None, float | None]:
 def _unknown(where: str, key: str, expected: tuple) -> ProblemError:
     return ProblemError(
         f"{where}: unknown key {key!r} (expected {', '.join(expected)})"
-        f"{_did_you_mean(key, expected + SCATTER_KEYS)}{SCATTER_HINT}"
+        f"{did_you_mean(key, expected + SCATTER_KEYS)}{SCATTER_HINT}"
     )
 
 
@@ -168,7 +172,7 @@ def _target(name: str, spec) -> Target:
         if extra:
             raise ProblemError(
                 f"{where}: a value target takes only value and weight, not {extra[0]!r}"
-                f"{_did_you_mean(extra[0], ('value', 'weight', *SCATTER_KEYS))}"
+                f"{did_you_mean(extra[0], ('value', 'weight', *SCATTER_KEYS))}"
                 " (and sigma_max, a scatter requirement)"
             )
         if sigmas is not None:
@@ -220,7 +224,7 @@ def targets_from_dict(doc: dict, source: str = "<memory>", require_targets: bool
         if unknown:
             raise ProblemError(
                 f"{unknown[0]}: unknown table (expected targets, constraints, design_space)"
-                f"{_did_you_mean(unknown[0], tables)}"
+                f"{did_you_mean(unknown[0], tables)}"
             )
         targets = []
         for name, spec in _table(doc, "targets", "quantities and their targets").items():
@@ -250,7 +254,7 @@ def targets_from_dict(doc: dict, source: str = "<memory>", require_targets: bool
             except ProblemError:
                 raise ProblemError(
                     f"design_space.{name}: not an offset name (hN_dx_mm, hN_dy_mm, hN_dz_mm)"
-                    f"{_did_you_mean(name, ALL_OFFSETS)}"
+                    f"{did_you_mean(name, ALL_OFFSETS)}"
                 ) from None
             ok = isinstance(bounds, list) and len(bounds) == 2
             ok = ok and all(_is_number(b) for b in bounds)
