@@ -428,8 +428,7 @@ def tornado_figure(result: ToleranceResult, path, quantity: str = TORNADO) -> Pa
     One bar pair per coordinate, the largest on top, labelled with its share of the variance;
     coordinates beyond TORNADO_BARS are left out (their summed share is in the title).
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from suspopt.figures.tolerance import tornado_figure as draw
 
     fo = result.first_order[quantity]
     jac = result.jacobian_per_mm.loc[quantity]
@@ -438,31 +437,11 @@ def tornado_figure(result: ToleranceResult, path, quantity: str = TORNADO) -> Pa
         (kv for kv in fo["contributions"].items() if kv[1] > 0), key=lambda kv: kv[1], reverse=True
     )
     shown, rest = items[:TORNADO_BARS], sum(v for _, v in items[TORNADO_BARS:])
-    fig = Figure(figsize=(6.8, 0.3 * max(len(shown), 1) + 1.5))
-    FigureCanvasAgg(fig)
-    ax = fig.subplots()
-    y = np.arange(len(shown))[::-1]
-    plus = np.array([delta[k] for k, _ in shown])
-    ax.barh(y, plus, color="tab:red", label="coordinate +1 sigma")
-    ax.barh(y, -plus, color="tab:blue", label="coordinate -1 sigma")
-    ax.set_yticks(y, [f"{k} ({100 * v:.1f} %)" for k, v in shown], fontsize=8)
-    ax.axvline(0.0, color="k", lw=0.7)
-    unit = "N" if quantity.endswith("_N") else ""
-    ax.set_xlabel(f"first-order change of {quantity} [{unit or 'unit'}]")
-    title = f"{quantity} = {result.nominal[quantity]:.5g} {unit}, first-order sigma {fo['sigma']:.4g} {unit}"
-    if rest > 0:
-        title += f"\n{len(items) - len(shown)} further coordinates: {100 * rest:.1f} % of the variance"
-    ax.set_title(title, fontsize=9)
-    ax.grid(True, axis="x", alpha=0.4)
-    ax.legend(fontsize=7, loc="lower right")
-    fig.subplots_adjust(
-        left=0.36, right=0.97, bottom=0.75 / fig.get_figheight(), top=1 - 0.55 / fig.get_figheight()
-    )
-    path = Path(path)
-    tmp = path.with_name("." + path.name + ".tmp")
-    fig.savefig(tmp, dpi=120, format="png")
-    os.replace(tmp, path)  # atomic: a reader never sees half a figure
-    return path
+    return draw(
+        path, [k for k, _ in shown], [v for _, v in shown], [delta[k] for k, _ in shown],
+        quantity=quantity, nominal=result.nominal[quantity], sigma=fo["sigma"],
+        left_out=len(items) - len(shown), left_out_share=rest,
+    )  # fmt: skip
 
 
 def write_outputs(result: ToleranceResult, out_dir) -> list:

@@ -304,8 +304,7 @@ def random_cloud(front: _Front, n: int, seed: int) -> pd.DataFrame:
 
 def write_outputs(result: ParetoResult, out_dir, title: str = "") -> list:
     """DIR/pareto.csv and DIR/pareto.png (the front over the cloud of random designs)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from suspopt.figures.pareto import pareto_figure
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -313,24 +312,14 @@ def write_outputs(result: ParetoResult, out_dir, title: str = "") -> list:
     result.points.to_csv(tmp, index=False)
     os.replace(tmp, out / "pareto.csv")
     o1, o2 = result.objectives
-    fig = Figure(figsize=(6.6, 4.8))
-    FigureCanvasAgg(fig)
-    ax = fig.subplots()
+    cloud = None
     if result.cloud is not None and len(result.cloud):
-        c = result.cloud
-        feas = c["feasible"].to_numpy(bool)
-        ax.scatter(c.loc[~feas & c["converged"], o1.name], c.loc[~feas & c["converged"], o2.name], s=5,
-                   color="0.85", label="random designs violating a constraint")  # fmt: skip
-        ax.scatter(c.loc[feas, o1.name], c.loc[feas, o2.name], s=5, color="0.55", label="random designs")
+        c = result.cloud[result.cloud["converged"].to_numpy(bool)]
+        cloud = (c[o1.name].to_numpy(float), c[o2.name].to_numpy(float), c["feasible"].to_numpy(bool))
     f = result.front()
-    ax.plot(f[o1.name], f[o2.name], "o-", color="tab:red", ms=5, lw=1.4, label="Pareto front (IPOPT)")
-    ax.set_xlabel(f"{o1.name} ({o1.sense})")
-    ax.set_ylabel(f"{o2.name} ({o2.sense})")
-    ax.set_title(title or f"Pareto front: {o1.name} vs {o2.name}", fontsize=10)
-    ax.grid(True, alpha=0.4)
-    ax.legend(fontsize=7)
-    fig.subplots_adjust(left=0.15, right=0.97, bottom=0.12, top=0.92)
-    tmp = out / ".pareto.png.tmp"
-    fig.savefig(tmp, dpi=120, format="png")
-    os.replace(tmp, out / "pareto.png")
+    pareto_figure(
+        out / "pareto.png", f[o1.name].to_numpy(float), f[o2.name].to_numpy(float), cloud=cloud,
+        xlabel=f"{o1.name} ({o1.sense})", ylabel=f"{o2.name} ({o2.sense})",
+        title=title or f"Pareto front: {o1.name} vs {o2.name}",
+    )  # fmt: skip
     return [out / "pareto.csv", out / "pareto.png"]
