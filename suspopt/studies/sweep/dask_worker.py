@@ -82,7 +82,7 @@ def run_chunk(spec: dict, k: int, offsets):
             problem = problem_from_payload(spec["problem"])
             engine = engine_for(problem, compiled=spec["compiled"])
             setup = time.perf_counter() - t
-            engine.threads = spec["threads"]  # the worker's engine serves only its chunks: not restored
+            engine.threads = spec["threads"]  # every task sets its own: not restored
             t = time.perf_counter()
             rows, curves = evaluate_chunk(engine, problem, offsets, spec["convention"])
             seconds = time.perf_counter() - t
