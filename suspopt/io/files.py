@@ -1,11 +1,13 @@
-"""The files around a problem: reading input files and checking output directories.
+"""The files around a problem: reading input files, checking output directories, writing atomically.
 
-Every way reading or preparing a place can fail is one :class:`~suspopt.errors.ProblemError`
-naming the file (or the option the place came from).
+Reading or preparing a place fails with one :class:`~suspopt.errors.ProblemError` naming the file
+(or the option the place came from). Outputs are written beside their place first and then
+renamed, so a reader never sees half a file.
 """
 
 from __future__ import annotations
 
+import os
 import tomllib
 from pathlib import Path
 
@@ -59,3 +61,32 @@ def output_dir(path, key: str = "out") -> Path:
     except OSError as exc:
         raise ProblemError(f"{key}: cannot write into {path} ({exc.strerror or exc})") from None
     return path
+
+
+def tmp_path_for(path: Path) -> Path:
+    """Where ``path`` is written before it is renamed into place (``name.tmp`` beside it)."""
+    return path.with_name(path.name + ".tmp")
+
+
+def write_parquet_atomic(df, path: Path, metadata: dict[bytes, bytes] | None = None):
+    """``df`` as Parquet at ``path``, without its index; ``metadata`` is added to the schema's."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    if metadata is not None:
+        table = table.replace_schema_metadata({**table.schema.metadata, **metadata})
+    pq.write_table(table, tmp_path_for(path))
+    os.replace(tmp_path_for(path), path)
+
+
+def write_csv_atomic(df, path: Path):
+    """``df`` as CSV at ``path``, without its index."""
+    df.to_csv(tmp_path_for(path), index=False)
+    os.replace(tmp_path_for(path), path)
+
+
+def write_text_atomic(text: str, path: Path):
+    """``text`` at ``path``."""
+    tmp_path_for(path).write_text(text)
+    os.replace(tmp_path_for(path), path)
