@@ -31,26 +31,27 @@ from suspopt._version import __version__ as __version__
 # the module that defines them -> public names
 _MODULES = {
     "statistics.analysis": ("Analysis", "analyze", "CrossType", "cross_type"),
-    "errors": ("ProblemError",),
+    "errors": ("ProblemError", "ModelFailure", "SweepInterrupted"),
     "model.evaluate": ("Result", "evaluate", "performance_function"),
     "core.geometry": ("DESIGN_FACTORS", "design_factors"),
     "studies.optimise.inverse": ("InverseResult", "inverse"),
-    "studies.optimise.targets": ("load_targets",),
+    "studies.optimise.targets": ("load_targets", "Targets"),
     "model.performance": ("PERFORMANCE",),
     "io.problem": ("Problem", "load_problem"),
     "studies.sweep.run": ("sweep",),
     "model.kinematic_sweeps": ("travel_curves", "steering_sweep", "roll_sweep"),
     "corners.hardpoints": ("flat_m",),
     "report.analysis": ("write_report",),
-    "tyres.tir": ("read_tir",),
-    "studies.tolerance": ("tolerance", "load_tolerances", "ToleranceResult"),
+    "tyres.tir": ("read_tir", "TyreFile"),
+    "studies.tolerance": ("tolerance", "load_tolerances", "ToleranceResult", "Tolerances"),
     "studies.optimise.pareto": ("pareto", "ParetoResult"),
 }
 _EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
 
 __all__ = [
-    "DESIGN_FACTORS", "PERFORMANCE", "Analysis", "CrossType", "InverseResult", "ParetoResult",
-    "Problem", "ProblemError", "Result", "ToleranceResult", "analyze", "cross_type",
+    "DESIGN_FACTORS", "PERFORMANCE", "Analysis", "CrossType", "InverseResult", "ModelFailure", "ParetoResult",
+    "Problem", "ProblemError", "Result", "SweepInterrupted", "Targets", "ToleranceResult", "Tolerances",
+    "TyreFile", "analyze", "cross_type",
     "design_factors", "evaluate", "flat_m", "inverse", "load_problem", "load_targets",
     "load_tolerances", "pareto", "performance_function", "read_tir", "roll_sweep",
     "steering_sweep", "sweep", "tolerance", "travel_curves", "write_report",
@@ -86,7 +87,7 @@ def __dir__():
 if _TYPE_CHECKING:  # for type checkers and IDEs: the names as eager imports
     from suspopt.core.geometry import DESIGN_FACTORS, design_factors
     from suspopt.corners.hardpoints import flat_m
-    from suspopt.errors import ProblemError
+    from suspopt.errors import ModelFailure, ProblemError, SweepInterrupted
     from suspopt.io.problem import Problem, load_problem
     from suspopt.model.evaluate import Result, evaluate, performance_function
     from suspopt.model.kinematic_sweeps import roll_sweep, steering_sweep, travel_curves
@@ -95,7 +96,7 @@ if _TYPE_CHECKING:  # for type checkers and IDEs: the names as eager imports
     from suspopt.statistics.analysis import Analysis, CrossType, analyze, cross_type
     from suspopt.studies.optimise.inverse import InverseResult, inverse
     from suspopt.studies.optimise.pareto import ParetoResult, pareto
-    from suspopt.studies.optimise.targets import load_targets
+    from suspopt.studies.optimise.targets import Targets, load_targets
     from suspopt.studies.sweep.run import sweep
-    from suspopt.studies.tolerance import ToleranceResult, load_tolerances, tolerance
-    from suspopt.tyres.tir import read_tir
+    from suspopt.studies.tolerance import ToleranceResult, Tolerances, load_tolerances, tolerance
+    from suspopt.tyres.tir import TyreFile, read_tir

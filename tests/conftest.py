@@ -2,7 +2,7 @@ import pytest
 
 from suspopt import load_problem
 from suspopt.corners.hardpoints import flat_m
-from suspopt.model.evaluate import engine_for
+from suspopt.model.engine import engine_for
 
 
 @pytest.fixture(scope="session")

@@ -87,6 +87,7 @@ def test_extended_factors_and_thesis_comparison(small):
     assert "published" not in tc  # an LHS is not the thesis' design: no comparison with its Table 5.4
 
 
+@pytest.mark.slow
 def test_analyze_command(tmp_path):
     out = tmp_path / "sw"
     assert (

@@ -161,6 +161,7 @@ def two_sweeps(tmp_path_factory):
     return base, mp, dw
 
 
+@pytest.mark.slow
 def test_two_real_sweeps_through_the_command_line(two_sweeps, capsys):
     from sklearn.linear_model import LinearRegression
 

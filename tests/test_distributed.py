@@ -23,6 +23,8 @@ from suspopt.cli import main
 from suspopt.errors import ProblemError
 from suspopt.studies.sweep.run import sweep
 
+pytestmark = pytest.mark.slow  # Dask clusters in subprocesses
+
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = dict(design="lhs", samples=128, range_mm=20, seed=3, chunk_size=16)  # 8 chunks
 LONG = dict(design="lhs", samples=768, range_mm=20, seed=4, chunk_size=64)  # 12 chunks

@@ -120,6 +120,7 @@ def test_cli_input_errors_exit_2(capsys, argv, message):
     assert capsys.readouterr().err.strip() == message
 
 
+@pytest.mark.slow
 def test_console_script_and_cli_py_agree():
     import subprocess
     import sys

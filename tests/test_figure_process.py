@@ -12,6 +12,8 @@ import suspopt.figures.curves as plots
 from suspopt.figures.curves import sweep_figures
 from suspopt.figures.process import FigureProcess, _draw
 
+pytestmark = pytest.mark.slow  # helper processes and CLI sweeps
+
 NAMES = ["rack_force_vs_ay.png", "rack_force_vs_slip.png", "castor_vs_max_rack_force.png"]
 
 

@@ -13,6 +13,8 @@ from suspopt.studies.optimise.inverse import inverse
 from suspopt.studies.optimise.targets import load_targets, targets_from_dict
 from suspopt.studies.sweep.run import sweep
 
+pytestmark = pytest.mark.slow  # multi-start IPOPT solves
+
 ROOT = Path(__file__).resolve().parents[1]
 CHOSEN = {"h3_dx_mm": 3.0, "h3_dy_mm": -4.0, "h3_dz_mm": 6.0, "h4_dx_mm": -5.0, "h4_dy_mm": 2.0,
           "h4_dz_mm": -3.0, "h8_dx_mm": 4.0, "h8_dy_mm": -2.0}  # fmt: skip

@@ -9,6 +9,8 @@ from suspopt.cli import main
 from suspopt.studies.optimise.pareto import pareto, parse_objectives
 from suspopt.studies.optimise.targets import targets_from_dict
 
+pytestmark = pytest.mark.slow  # a Pareto front of IPOPT solves
+
 OBJECTIVES = "max_rack_force_N:min,on_centre_rate_N_per_deg:max"
 # three free offsets, the other five held: a random cloud of 1500 designs covers a 3-D space well
 SPACE = {"h3_dx_mm": [-10, 10], "h4_dx_mm": [-10, 10], "h8_dx_mm": [-10, 10]}

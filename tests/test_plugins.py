@@ -16,6 +16,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # a fresh interpreter with a plug-in package
+
 ROOT = Path(__file__).resolve().parents[1]
 K_N_PER_DEG = 1500.0
 

@@ -26,6 +26,8 @@ from hypothesis import strategies as st
 
 from suspopt.cli import main
 
+pytestmark = pytest.mark.slow  # hypothesis drives the command line many times
+
 ROOT = Path(__file__).resolve().parents[1]
 THESIS = tomllib.loads((ROOT / "problems" / "thesis_mcpherson.toml").read_text())
 TARGETS = tomllib.loads((ROOT / "problems" / "targets_example.toml").read_text())

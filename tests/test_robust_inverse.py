@@ -25,6 +25,8 @@ from suspopt.studies.optimise.nlp import TargetNlp
 from suspopt.studies.optimise.targets import load_targets, targets_from_dict
 from suspopt.studies.tolerance import evaluate_offsets, load_tolerances
 
+pytestmark = pytest.mark.slow  # IPOPT solves checked by Monte Carlo
+
 ROOT = Path(__file__).resolve().parents[1]
 TOLERANCES = ROOT / "problems" / "tolerances_example.toml"
 TOL = load_tolerances(TOLERANCES)

@@ -104,6 +104,7 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path, problem, monkeypa
     )
 
 
+@pytest.mark.slow
 def test_killed_cli_sweep_resumes(tmp_path):
     out = tmp_path / "killed"
     args = [sys.executable, str(ROOT / "cli.py"), "sweep", "--design", "lhs", "--samples", "3000",
@@ -144,6 +145,7 @@ def test_broken_geometry_rows_are_flagged_and_the_sweep_finishes(tmp_path, probl
     assert manifest["failed"] == int(bad.sum())
 
 
+@pytest.mark.slow
 def test_default_cli_sweep_is_thesis512_into_results(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(["sweep", "--quiet"]) == 0

@@ -162,6 +162,7 @@ def _happened(after, marks, before, rows_before) -> bool:
     return _stamp(marks[after]) not in (None, before[after])
 
 
+@pytest.mark.slow
 def test_cli_sweep_interrupted_at_many_moments(tmp_path, problem):
     """12 signals at different moments of runs that resume each other: exit 130 (143) every time.
 

@@ -56,9 +56,9 @@ def run(args) -> int:
 
         tol = load_tolerances(args.tolerances, problem.suspension)
     elif targets.robust:
-        from suspopt.studies.optimise.inverse import _needs_tolerances
+        from suspopt.studies.optimise.robust import needs_tolerances
 
-        raise ProblemError(_needs_tolerances(targets))
+        raise ProblemError(needs_tolerances(targets))
     out = output_dir(args.out, "--out")  # every input read; the computation not yet started
     result = inverse(problem, targets, starts=args.starts, seed=args.seed, convention=args.convention,
                      tolerances=tol, monte_carlo=args.monte_carlo)  # fmt: skip

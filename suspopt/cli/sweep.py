@@ -14,7 +14,7 @@ from pathlib import Path
 
 from suspopt.cli.analyze import analyze_dir
 from suspopt.cli.common import add_convention_arg, add_problem_args, parse_offsets
-from suspopt.errors import ProblemError
+from suspopt.errors import ChunkFailed, ProblemError
 
 # suspopt.studies.designs.DESIGNS, written out: that module loads numpy and pandas
 # (tests/test_cli_defaults.py checks that the two agree, and the defaults with the library's)
@@ -124,12 +124,7 @@ def _sweep(args, figures) -> int:
         if sep and key in OPTIONS:
             raise ProblemError(f"{OPTIONS[key]}:{rest}") from None
         raise
-    except RuntimeError as exc:
-        # only a sweep on Dask raises ChunkFailed; its module loads Dask inside its functions only
-        from suspopt.studies.sweep.dask import ChunkFailed
-
-        if not isinstance(exc, ChunkFailed):
-            raise
+    except ChunkFailed as exc:  # only a sweep on Dask raises it: a chunk failed for good
         print(f"error: {exc}", file=sys.stderr)
         return 1
     return 0

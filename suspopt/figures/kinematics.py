@@ -1,6 +1,6 @@
-"""Figures of the kinematic sweeps (:mod:`suspopt.travel`): one PNG per table.
+"""Figures of the kinematic sweeps (:mod:`suspopt.model.kinematic_sweeps`): one PNG per table.
 
-Drawn with the helpers of :mod:`suspopt.plots` (a Figure on its own Agg canvas, no pyplot,
+Drawn with the helpers of :mod:`suspopt.figures.curves` (a Figure on its own Agg canvas, no pyplot,
 matplotlib imported with the first figure, fast PNG encoding).
 """
 

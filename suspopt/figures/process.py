@@ -5,7 +5,7 @@ Importing and setting up matplotlib costs about as much as computing thesis512 (
 therefore starts a :class:`FigureProcess` before its own imports: the helper imports numpy and
 matplotlib on the core the sweep leaves idle while it loads pandas and the graph, then waits. When
 the tables are written the sweep sends it the figures' data (plain arrays, pickled through a pipe),
-and it draws them with :func:`suspopt.plots.sweep_figures`, the function the sweep would otherwise
+and it draws them with :func:`suspopt.figures.curves.sweep_figures`, the function the sweep would otherwise
 call itself, so the files are the same either way.
 
 The helper runs in a session of its own (a terminal's Ctrl-C reaches the sweep only, which decides

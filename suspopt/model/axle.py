@@ -251,7 +251,7 @@ class AxleGraph:
         """(hp, ay, alpha0) -> the MAX_CONDITION column: F, dF/day by AD, slip, residual.
 
         The one formulation of the rack-force maximum (dF/day = 0) that every caller uses: the
-        batch search of :mod:`suspopt.performance`, the nested rootfinder of the performance
+        batch search of :mod:`suspopt.model.performance`, the nested rootfinder of the performance
         function, the inverse NLP's stationarity condition and the local sensitivities.
         """
         hp, ay, alpha0 = m.msym("hp", self.n_hp), m.msym("ay"), m.msym("alpha0")

@@ -1,6 +1,6 @@
 """Batch evaluation of many configurations on one problem's graph.
 
-An :class:`Engine` owns the :class:`~suspopt.axle.AxleGraph` of a problem and calls its
+An :class:`Engine` owns the :class:`~suspopt.model.axle.AxleGraph` of a problem and calls its
 functions on whole batches (CasADi ``map`` over columns, threaded with an explicit thread
 count). Everything above this module passes arrays of hardpoint vectors and gets arrays back.
 """

@@ -106,6 +106,6 @@ def performance_function(problem):
     """The chain hardpoints -> performance as one CasADi Function ``(hp [m], ay guess)``.
 
     Differentiable in the hardpoints and mappable (``.map(n, "thread", k)``); see
-    :func:`suspopt.performance.spp_function`. ``flat_m(problem.hardpoints_mm)`` is the base ``hp``.
+    :func:`suspopt.model.performance.spp_function`. ``flat_m(problem.hardpoints_mm)`` is the base ``hp``.
     """
     return spp_function(engine_for(problem))

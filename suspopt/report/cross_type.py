@@ -8,13 +8,13 @@ from pathlib import Path
 
 import numpy as np
 
+from suspopt import corners
 from suspopt.core.units import unit_of
 from suspopt.figures.cross_type import out_of_type_prediction
 from suspopt.report.markdown import md_table, write_md_html
 from suspopt.statistics.cross_type import COLLINEAR_VIF, TRANSFER_R2, VERDICTS
 
 RUNAWAY_R2 = -100.0  # an out-of-type R² below this, level removed: the prediction has left the data
-TYPE_NAMES = {"mcpherson": "McPherson", "double_wishbone": "double wishbone"}
 SET_NAMES = {
     "design": "the design factors",
     "design+geometry": "the design factors with steering arm and roll-centre height",
@@ -23,13 +23,17 @@ SET_NAMES = {
 
 
 def type_name(label) -> str:
-    """How a population's label reads in a sentence: McPherson, double wishbone, or the label."""
-    return TYPE_NAMES.get(str(label), str(label))
+    """How a population's label reads in a sentence: its corner type's label (McPherson, double
+    wishbone), or the label itself."""
+    label = str(label)
+    return corners.get(label).label if label in corners.names() else label
 
 
 def _on(label) -> str:
-    """'McPherson', 'the double wishbone': the name as an object in a sentence."""
-    return type_name(label) if str(label) == "mcpherson" else f"the {type_name(label)}"
+    """'McPherson', 'the double wishbone': the name as an object in a sentence (a proper name
+    without the article)."""
+    name = type_name(label)
+    return name if str(label) in corners.names() and name[:1].isupper() else f"the {name}"
 
 
 def _n(v: float) -> str:

@@ -380,11 +380,9 @@ def _differences(problems: dict, labels) -> pd.DataFrame | None:
         for part in ("vehicle", "load_case", "performance"):
             for key, value in dataclasses.asdict(getattr(p, part)).items():
                 row[f"{part}.{key}"] = str(list(value)) if isinstance(value, tuple) else value
-        tyre = (p.lateral, p.aligning, p.tyre_file, p.inflation_pressure_pa, p.tyre_inclination)
-        if tyre not in tyres:
-            tyres.append(tyre)
-        kind = "Pacejka '87" if p.tyre_file is None else "MF 6.1"
-        row["tyre"] = f"{kind}, parameter set {tyres.index(tyre) + 1}"
+        if p.tyre not in tyres:
+            tyres.append(p.tyre)
+        row["tyre"] = f"{p.tyre.label}, parameter set {tyres.index(p.tyre) + 1}"
         settings[lb] = row
     table = pd.DataFrame(settings)
     return table[table.astype(str).nunique(axis=1) > 1]

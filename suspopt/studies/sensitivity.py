@@ -75,7 +75,7 @@ def global_indices(evaluate_rows, names, ranges_mm, n: int = 512, seed: int = 0)
 def local_sensitivities(engine, problem, offsets=None, ay_star: float | None = None) -> pd.DataFrame:
     """Exact d SPP / d hardpoint coordinate [unit per mm] at a design; rows SPPs, columns offsets.
 
-    ``ay_star`` is the ay of the maximum at this design (from :func:`~suspopt.evaluate.evaluate`).
+    ``ay_star`` is the ay of the maximum at this design (from :func:`~suspopt.model.evaluate.evaluate`).
     """
     hp_val = flat_m(problem.with_offsets(offsets).hardpoints_mm)
     hp, ay = m.msym("hp", engine.graph.n_hp), m.msym("ay")

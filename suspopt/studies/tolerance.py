@@ -163,7 +163,7 @@ def as_tolerances(sigmas, suspension: str) -> Tolerances:
 def chain_function(engine, convention: str = "iso", at_end: bool = False):
     """(hp [m], ay guess) -> (QUANTITIES values, their Jacobian in hp [unit per m]), one Function.
 
-    The performance parameters come from :func:`suspopt.performance.spp_function` (the nested
+    The performance parameters come from :func:`suspopt.model.performance.spp_function` (the nested
     rootfinder on dF/day = 0 around the guess); with ``at_end`` the maximum is F at ay_max.
     """
     hp, guess = m.msym("hp", engine.graph.n_hp), m.msym("ay0")
@@ -209,7 +209,7 @@ def linearise(problem, offsets: dict | None = None, convention: str = "iso") -> 
 
 def linearise_at(engine, hp: np.ndarray, values: np.ndarray, convention: str = "iso") -> Linearisation:
     """The Jacobian at a design whose forward ``values`` (a converged row of
-    :func:`~suspopt.performance.forward_values`) are already known: nothing is evaluated twice."""
+    :func:`~suspopt.model.performance.forward_values`) are already known: nothing is evaluated twice."""
     problem = engine.problem
     nominal = dict(zip(QUANTITIES, np.asarray(values, dtype=float).tolist(), strict=True))
     values = np.asarray(values, dtype=float)[None, :]
@@ -254,7 +254,7 @@ def first_order(lin: Linearisation, tol: Tolerances) -> dict:
 
 
 def evaluate_offsets(problem, offsets: pd.DataFrame, convention: str = "iso") -> pd.DataFrame:
-    """Rows of :func:`suspopt.sweeps.evaluate_chunk` for an explicit table of offsets [mm].
+    """Rows of :func:`suspopt.studies.sweep.chunks.evaluate_chunk` for an explicit table of offsets [mm].
 
     The table's columns are offset names; it is evaluated in chunks of the sweep's size, in
     memory (no files). Returns offsets, design factors, SPPs, ``converged`` and ``error``.

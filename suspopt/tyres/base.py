@@ -25,7 +25,8 @@ class TyreModel(ABC):
 
     Class attributes a model sets:
 
-    - ``kind``: its name in ``[tyre] model = ...``;
+    - ``kind``: its name in ``[tyre] model = ...``; ``label`` how reports name it; ``keys`` the
+      keys of its ``[tyre]`` table;
     - ``camber_input``: the model takes an inclination argument (the graph then hands the slip
       solve both wheels' inclinations, zero or not);
     - ``lateral_axis``: ``"body"`` if its lateral force acts along the body's lateral on the
@@ -33,6 +34,8 @@ class TyreModel(ABC):
     """
 
     kind: ClassVar[str]
+    label: ClassVar[str]  # how reports name the model ("Pacejka '87")
+    keys: ClassVar[frozenset]  # the keys of its [tyre] table
     camber_input: ClassVar[bool]
     lateral_axis: ClassVar[str]
 

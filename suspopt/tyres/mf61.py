@@ -30,7 +30,7 @@ the speed enters only through cos(alpha') (4.E6, 4.E6a) and the slip speed of th
 
 Axes are ISO-W (x forward in the wheel plane, y left, z up, origin at the contact point); the
 tyre is the one the file describes, on the side its TYRESIDE names. Units: N, N·m, rad, Pa, m/s.
-Every function takes an array namespace ``xp``: numpy (the default) or :mod:`suspopt.maths` for
+Every function takes an array namespace ``xp``: numpy (the default) or :mod:`suspopt.core.maths` for
 CasADi symbols; no Python branch depends on a value, so one code serves the graph and the tests.
 """
 

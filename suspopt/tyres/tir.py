@@ -31,7 +31,7 @@ file written in mm, kN and degrees gives the same model as the same tyre written
 
 Required and optional coefficients
 ----------------------------------
-:data:`LATERAL_MODEL_KEYS` lists every coefficient that :mod:`suspopt.mf61` evaluates for Fy and
+:data:`LATERAL_MODEL_KEYS` lists every coefficient that :mod:`suspopt.tyres.mf61` evaluates for Fy and
 Mz at zero longitudinal slip (the longitudinal ones because Mz carries s·Fx). All are required
 except the scaling factors, which take their neutral value when absent: 1 ("no scaling"), and
 0 for the friction decay with slip speed LMUV (the book's default; the standard 6.1 file has no
@@ -131,7 +131,7 @@ DIMENSIONAL_KEYS: Mapping[str, dict] = MappingProxyType({
 })  # fmt: skip
 
 # --- what the lateral model needs --------------------------------------------------------------
-# Every coefficient suspopt.mf61 evaluates, by the section it belongs to.
+# Every coefficient suspopt.tyres.mf61 evaluates, by the section it belongs to.
 _REQUIRED_BY_SECTION = {
     "MODEL": ("LONGVL",),
     "DIMENSION": ("UNLOADED_RADIUS",),

@@ -69,7 +69,6 @@ MET_REL_TOL = 1e-3  # a value target is met within 0.1 % of its value
 HOLD_REL_TOL = 1e-9  # scaled: the smallest-change phase may let a value target's error grow this much
 ACTIVE_TOL = 1e-6  # scaled: a bound or limit this close to the design holds it (it is active)
 DEFAULT_MONTE_CARLO = 200  # samples of the Monte Carlo check at the solution
-_needs_tolerances = needs_tolerances  # the name the CLI imports
 
 
 @dataclass

@@ -107,7 +107,7 @@ def sweep(
     Parameters
     ----------
     design : {"thesis512", "factorial", "lhs", "sobol"}
-        See :mod:`suspopt.designs`; ``levels`` (factorial), ``samples`` and ``seed`` (lhs, sobol),
+        See :mod:`suspopt.studies.designs`; ``levels`` (factorial), ``samples`` and ``seed`` (lhs, sobol),
         ``range_mm`` (half-width of the offsets, default 10 mm) and ``factors`` (offset names,
         default the thesis' eight) set it up.
     out : path, optional
