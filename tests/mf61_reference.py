@@ -1,7 +1,7 @@
 """A second, independent MF 6.1 evaluation for the tests: one point at a time, plain ``math``.
 
 Written from Pacejka (2012) §4.3.2 and from the departures MFeval documents for TNO MF-Tyre 6.1
-(Besselink et al. 2010, equations A54-A60), not from ``suspopt.mf61``. Unlike the package it
+(Besselink et al. 2010, equations A54-A60), not from ``suspopt.tyres.mf61``. Unlike the package it
 evaluates the full combined-slip equations at any longitudinal slip kappa (Gyk, SVyk, Gxa and the
 equivalent slips of the trail and the residual moment), so that the tests check, at kappa = 0,
 the reductions the package relies on. Each step carries its equation number.

@@ -38,3 +38,29 @@ def test_the_generated_part_of_the_architecture_document_is_current():
     out = subprocess.run([sys.executable, str(ROOT / "docs" / "architecture_diagram.py"), "--check"],
                          capture_output=True, text=True)  # fmt: skip
     assert out.returncode == 0, out.stdout + out.stderr
+
+
+def _graph():
+    import grimp
+
+    return grimp.build_graph("suspopt")
+
+
+def test_nothing_inside_imports_the_package_face():
+    """``suspopt/__init__.py`` is the lazy public API; a module importing it climbs every layer
+    (import-linter sees this only through the TYPE_CHECKING block there, so it is checked here)."""
+    graph = _graph()
+    importers = {m for m in graph.find_modules_that_directly_import("suspopt") if m != "suspopt"}
+    assert not importers, importers
+
+
+def test_every_registry_lists_members_of_its_own_package():
+    """The registries import their members by dotted path, which the import contract cannot see:
+    each built-in member must live inside its family's package."""
+    from suspopt import corners, loadcases, tyres
+
+    for family in (corners, tyres, loadcases):
+        for name, path in family.BUILTIN.items():
+            module = path.partition(":")[0]
+            assert module.startswith(family.__name__ + "."), (name, path)
+            assert family.get(name) is not None

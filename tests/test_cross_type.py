@@ -1,4 +1,4 @@
-"""Across suspension types: the pooled study and the out-of-type R² (suspopt.analysis.cross_type).
+"""Across suspension types: the pooled study and the out-of-type R² (suspopt.statistics.cross_type).
 
 Synthetic populations whose relation is shared, shifted in level, or different by construction,
 so each verdict is known before the code runs; hand-computed R²; and two real 64-row sweeps (one

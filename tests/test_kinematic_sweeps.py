@@ -1,4 +1,4 @@
-"""The bump, rack and roll sweeps (suspopt.travel) on both suspension types.
+"""The bump, rack and roll sweeps (suspopt.model.kinematic_sweeps) on both suspension types.
 
 Each check has a second method or an invariant: the design factors of evaluate, the mirror image
 of the axle, the real right corner built from mirrored hardpoints, finite differences of the

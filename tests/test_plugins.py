@@ -16,8 +16,6 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.slow  # a fresh interpreter with a plug-in package
-
 ROOT = Path(__file__).resolve().parents[1]
 K_N_PER_DEG = 1500.0
 
@@ -103,6 +101,7 @@ def plugin_run(tmp_path_factory):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow  # a fresh interpreter with a plug-in package
 def test_the_registries_find_the_plugins(plugin_run):
     assert plugin_run["corners"] == ["mcpherson", "double_wishbone", "strut"]
     assert plugin_run["tyres"] == ["pacejka87", "mf61", "linear"]
@@ -110,6 +109,7 @@ def test_the_registries_find_the_plugins(plugin_run):
     assert plugin_run["round_trip"]
 
 
+@pytest.mark.slow
 def test_the_graph_runs_the_plugin_tyre_on_the_plugin_corner(plugin_run):
     assert plugin_run["converged"]
     # the same points as the thesis' McPherson: the same design factors
@@ -122,9 +122,11 @@ def test_an_unknown_type_lists_the_known_ones():
     from suspopt import corners, loadcases, tyres
     from suspopt.errors import ProblemError
 
-    known = r"suspension.type: 'macpherson' is not a corner type \(known: mcpherson, double_wishbone"
+    known = r"suspension.type: 'macpherson' is not one of mcpherson, double_wishbone"
     with pytest.raises(ProblemError, match=known):
         corners.get("macpherson")
+    with pytest.raises(ProblemError, match=r"suspension.type: \['x'\] is not one of mcpherson"):
+        corners.get(["x"])  # a list from a TOML file: an error, not a TypeError
     with pytest.raises(ProblemError, match=r"tyre.model: 'mf52' is not one of pacejka87, mf61"):
         tyres.get("mf52")
     with pytest.raises(ProblemError, match=r"load_case.type: 'car' is not one of axle"):

@@ -65,7 +65,6 @@ class AxleGraph:
 
     def __init__(self, problem, side: str = "left"):
         v = problem.vehicle
-        self.problem = problem
         self.vehicle, self.tyre, self.load_case = v, problem.tyre, problem.load_case
         self.loaded_radius_m = v.loaded_radius_mm * 1e-3
         kind = corners.get(problem.suspension).corner
