@@ -22,7 +22,7 @@ from suspopt.corners.mechanism import check_mechanism
 from suspopt.errors import ProblemError
 from suspopt.io.files import output_dir, read_text_file, read_toml_file
 from suspopt.loadcases.base import LoadCase
-from suspopt.loadcases.steady_turn import Vehicle
+from suspopt.loadcases.steady_turn import Vehicle, grip_limit_mps2
 from suspopt.tyres.base import TyreModel
 from suspopt.tyres.pacejka87 import MagicFormula
 
@@ -37,10 +37,17 @@ DEFAULT_PROBLEM = "thesis_mcpherson.toml"
 
 @dataclass(frozen=True)
 class PerformanceWindows:
-    """Lateral-acceleration windows of the on-centre rate and the drop rate [m/s²]."""
+    """Lateral-acceleration windows of the on-centre rate and the drop rate [m/s²].
+
+    A file may give either window as a fraction of the car's grip limit instead
+    (``on_centre_window_of_grip``, ``drop_window_of_grip``), so that windows stay comparable
+    between cars; ``of_grip`` keeps those fractions (for writing the file back), the windows
+    themselves are always in m/s².
+    """
 
     on_centre_window_mps2: tuple[float, float]
     drop_window_mps2: tuple[float, float]
+    of_grip: tuple = ()  # ((key, (low, high)), ...) of the windows given as fractions
 
     def __post_init__(self):
         for key in ("on_centre_window_mps2", "drop_window_mps2"):
@@ -168,9 +175,37 @@ _SCHEMA = {
     "suspension": {"type"},
     "vehicle": set(Vehicle.KEYS),
     "wheel": {"static_camber_deg", "static_toe_deg"},
-    "performance": {"on_centre_window_mps2", "drop_window_mps2"},
-}
+    "performance": {
+        "on_centre_window_mps2", "drop_window_mps2", "on_centre_window_of_grip", "drop_window_of_grip",
+    },
+}  # fmt: skip
 _TABLES = ("problem", "suspension", "vehicle", "hardpoints", "wheel", "tyre", "load_case", "performance")
+
+WINDOWS = ("on_centre_window_mps2", "drop_window_mps2")
+
+
+def _windows(perf: dict, grip_limit) -> PerformanceWindows:
+    """The two windows in m/s², each given in m/s² or as a fraction of the grip limit."""
+    values, of_grip = {}, []
+    for key in WINDOWS:
+        share = key.replace("_mps2", "_of_grip")
+        given = [k for k in (key, share) if k in perf]
+        if len(given) != 1:
+            what = "missing" if not given else f"give it or performance.{share}, not both"
+            raise ProblemError(
+                f"performance.{key}: {what} (performance.{share} is the window as a fraction [low, high] "
+                "of the car's grip limit)"
+            )
+        pair_ = pair(f"performance.{given[0]}", perf[given[0]])
+        if given[0] == share:
+            if not 0 <= pair_[0] < pair_[1] <= 1:
+                raise ProblemError(
+                    f"performance.{share}: expected fractions 0 <= low < high <= 1, got {list(pair_)}"
+                )
+            of_grip.append((key, pair_))
+            pair_ = (pair_[0] * grip_limit, pair_[1] * grip_limit)
+        values[key] = pair_
+    return PerformanceWindows(**values, of_grip=tuple(of_grip))
 
 
 def _table(doc: dict, key: str, allowed=None, required=()) -> dict:
@@ -208,7 +243,7 @@ def problem_from_dict(doc: dict, source: str = "<memory>") -> Problem:
         _table(doc, "wheel")
         tyre_table = _table(doc, "tyre", tyres.table_keys())
         lc = _table(doc, "load_case", {"type", *case.KEYS}, case.KEYS)
-        perf = _table(doc, "performance", required=_SCHEMA["performance"])
+        perf = _table(doc, "performance")
         hp_doc = _table(doc, "hardpoints", set(points), set(points))
         hardpoints = {}
         for h in points:
@@ -218,17 +253,21 @@ def problem_from_dict(doc: dict, source: str = "<memory>") -> Problem:
             x, y, z = (finite(f"hardpoints.{h}[{c}]", v) for c, v in zip("xyz", xyz, strict=True))
             hardpoints[h] = (-x, -y, z) if frame == "iso8855" else (x, y, z)
         wheel = doc.get("wheel", {})
+        vehicle, tyre = case.vehicle_type.from_toml(veh), tyres.from_toml(tyre_table, source)
+        load_case = case.from_toml(lc)
+        grip = None  # the grip limit, computed only for a file that refers to it
+        if getattr(load_case, "at_grip_limit", False) or any(k.endswith("_of_grip") for k in perf):
+            grip = grip_limit_mps2(vehicle, tyre, source)
+            load_case = load_case.at_grip(grip)
         return Problem(
             name=str(meta.get("name", Path(source).stem)),
             description=str(meta.get("description", "")),
             source=source,
             hardpoints_mm=hardpoints,
-            vehicle=case.vehicle_type.from_toml(veh),
-            tyre=tyres.from_toml(tyre_table, source),
-            load_case=case.from_toml(lc),
-            performance=PerformanceWindows(
-                **{k: pair(f"performance.{k}", perf[k]) for k in sorted(_SCHEMA["performance"])}
-            ),
+            vehicle=vehicle,
+            tyre=tyre,
+            load_case=load_case,
+            performance=_windows(perf, grip),
             static_camber_deg=finite("wheel.static_camber_deg", wheel.get("static_camber_deg", 0.0)),
             static_toe_deg=finite("wheel.static_toe_deg", wheel.get("static_toe_deg", 0.0)),
             suspension=suspension,
@@ -297,7 +336,12 @@ def problem_to_toml(problem: Problem, comment: str = "") -> str:
         "[performance]",
         *(
             f"{k} = [{num(getattr(perf, k)[0])}, {num(getattr(perf, k)[1])}]"
-            for k in ("on_centre_window_mps2", "drop_window_mps2")
+            for k in WINDOWS
+            if k not in dict(perf.of_grip)
+        ),
+        *(
+            f"{k.replace('_mps2', '_of_grip')} = [{num(lo)}, {num(hi)}]  # of the grip limit"
+            for k, (lo, hi) in perf.of_grip
         ),
         "",
     ]

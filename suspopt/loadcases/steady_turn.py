@@ -22,7 +22,7 @@ The load case sees the vehicle (:class:`Vehicle`), the tyre (a
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 import numpy as np
@@ -44,6 +44,9 @@ PEAK_TOL_DEG = 1e-10  # the peak's slip angle; the peak force is flat there, so 
 GRIP_TOL_MPS2 = 1e-12  # the grip limit
 SLIP_TOL_DEG = 1e-13  # the scalar slip root of :func:`slip_angle_deg`
 SLIP_TOL = 1e-14  # the graph's slip residual, in units of the axle weight m g: round-off level
+# ay_max_mps2 = "grip": this share of the grip limit (the thesis' own 8.5638 m/s² lies 1.4e-5 below
+# its car's limit of 8.56392 m/s²); the curve's last point needs a slip angle below the peak
+GRIP_SHARE = 1 - 1e-5
 LIFT_MARGIN = 1e-9  # the ay range stops this fraction short of wheel lift and of the grip limit
 _DEG = 180.0 / math.pi
 
@@ -237,11 +240,15 @@ class AxleSteadyTurn(LoadCase):
     kind: ClassVar[str] = "axle"
     vehicle_type: ClassVar[type] = Vehicle
 
-    ay_max_mps2: float
+    ay_max_mps2: float | None  # None for "grip" until :meth:`at_grip` resolves it
     ay_points: int
+    at_grip_limit: bool = False  # ay_max_mps2 = "grip" in the file: GRIP_SHARE of this car's limit
 
     def __post_init__(self):
-        finite("load_case.ay_max_mps2", self.ay_max_mps2, low=0, low_open=True, high=30)
+        if self.at_grip_limit and self.ay_max_mps2 is None:
+            pass  # resolved by the problem, which knows the vehicle and the tyre
+        else:
+            finite("load_case.ay_max_mps2", self.ay_max_mps2, low=0, low_open=True, high=30)
         if isinstance(self.ay_points, bool) or not isinstance(self.ay_points, int):
             raise ProblemError(f"load_case.ay_points: expected an integer, got {self.ay_points!r}")
         if not 3 <= self.ay_points <= 1000:
@@ -251,10 +258,26 @@ class AxleSteadyTurn(LoadCase):
 
     @classmethod
     def from_toml(cls, table: dict) -> AxleSteadyTurn:
+        if table["ay_max_mps2"] == "grip":
+            return cls(ay_max_mps2=None, ay_points=table["ay_points"], at_grip_limit=True)
+        if isinstance(table["ay_max_mps2"], str):
+            raise ProblemError(
+                f"load_case.ay_max_mps2: expected a number of m/s² or \"grip\" (just below this car's "
+                f"grip limit), got {table['ay_max_mps2']!r}"
+            )
         ay_max = finite("load_case.ay_max_mps2", table["ay_max_mps2"])
         return cls(ay_max_mps2=ay_max, ay_points=table["ay_points"])
 
+    def at_grip(self, limit_mps2: float) -> AxleSteadyTurn:
+        """The load case with ``"grip"`` resolved against this car's grip limit (else itself)."""
+        if not self.at_grip_limit:
+            return self
+        return replace(self, ay_max_mps2=GRIP_SHARE * limit_mps2)
+
     def to_toml(self) -> list[str]:
+        if self.at_grip_limit:  # as it was given; the number it stands for as a comment
+            value = "" if self.ay_max_mps2 is None else f"  # {float(self.ay_max_mps2)!r} m/s² for this car"
+            return ["[load_case]", f'ay_max_mps2 = "grip"{value}', f"ay_points = {self.ay_points}"]
         return ["[load_case]", f"ay_max_mps2 = {float(self.ay_max_mps2)!r}", f"ay_points = {self.ay_points}"]
 
     def grid_mps2(self) -> np.ndarray:
