@@ -11,8 +11,12 @@ equal to the last digit keep it.
 
 History: "1" the first sweeps (no version recorded); "2" curves with a per-point ``converged``
 column and NaN at every point that failed; "3" corners that are no mechanism flagged before
-solving, and a peak inside the last grid interval located there instead of at ay_max.
+solving, and a peak inside the last grid interval located there instead of at ay_max; "4" a
+double wishbone's wheel-centre offset carries its spindle (static camber and toe held), the
+kinematic roll centre from the wheel's material point at the contact patch, Lotus' turning
+radius (the outer wheel's as ``turning_radius_outer_mm``), a ``centring`` column and designs that
+are not centring at any ay failed, and the plausibility bounds of the mechanism checks.
 """
 
 __version__ = "0.1.0"
-MODEL_VERSION = "3"
+MODEL_VERSION = "4"

@@ -71,7 +71,7 @@ def test_unreachable_wheel_travel_exit_1(tmp_path, capsys):
 def test_evaluate_json_exact_keys(capsys):
     assert main(["evaluate", "--json", "--offset", "h3_dz_mm=10"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert list(out) == ["design_factors", "performance", "converged", "error"]
+    assert list(out) == ["design_factors", "performance", "converged", "error", "centring", "notes"]
     assert out["converged"] is True and out["error"] == ""
     assert out["design_factors"]["castor_deg"] > 3.2545  # h3 up 10 mm: axis steeper rearward
 

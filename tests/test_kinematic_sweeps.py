@@ -73,6 +73,42 @@ def test_derivatives_against_central_differences(problem, bump):
     assert bump.loc[0.0, "roll_centre_height_mm"] == pytest.approx(height, abs=1e-3)
 
 
+def test_roll_centre_uses_the_wheels_material_point(problem):
+    """At +37.5 mm of bump (camber far from 0) the roll centre's line is perpendicular to the
+    velocity of the wheel's own point at the contact patch, checked here by a chord: that point
+    held in the upright between two solved poses 0.01 mm of bump apart (a second method: no AD,
+    no quaternion rates). The geometric contact point's chord differs (it slides round the tyre)."""
+    graph = engine_for(problem).graph
+    h = 1e-5
+    sv, hp, found = _solve(problem, graph, "bump", np.array([0.0375 - h, 0.0375, 0.0375 + h]))
+    ya, y0, yb = (found[t] for t in (0.0375 - h, 0.0375, 0.0375 + h))
+    contact = sv.values(hp, y0, 0.0)["contact"]
+    pose = {k: graph.pose_point_values(hp, y[:7]) for k, y in (("a", ya), ("0", y0), ("b", yb))}
+    names = list(graph.corner.local)  # the upright (knuckle) points fix its motion
+
+    def carried(which):
+        """The contact point of pose 0 carried rigidly to pose ``which``."""
+        src = np.array([pose["0"][k] for k in names])
+        dst = np.array([pose[which][k] for k in names])
+        cs, cd = src.mean(axis=0), dst.mean(axis=0)
+        u, _, vt = np.linalg.svd((src - cs).T @ (dst - cd))
+        r = (u @ vt).T
+        if np.linalg.det(r) < 0:
+            vt[-1] *= -1
+            r = (u @ vt).T
+        return cd + r @ (contact - cs)
+
+    v = (carried("b") - carried("a")) / (2 * h)  # per m of bump
+    height = (contact[2] + contact[1] * v[1] / v[2]) - contact[2]
+    row = travel_curves(problem, None, [37.5]).iloc[0]
+    assert row["roll_centre_height_mm"] == pytest.approx(height * 1e3, abs=1e-3)
+    va, vb = sv.values(hp, ya, 0.0)["contact"], sv.values(hp, yb, 0.0)["contact"]
+    geometric = (vb - va) / (2 * h)
+    old = contact[1] * geometric[1] / geometric[2]
+    if problem.suspension == "double_wishbone":  # camber -1.86 deg: 0.29 mm apart
+        assert abs(old * 1e3 - row["roll_centre_height_mm"]) > 0.2
+
+
 def _contact_y(problem):
     """y of the design contact point: under the wheel centre (no static camber or toe here)."""
     centre = "h8" if problem.suspension == "mcpherson" else "wheel_centre"
@@ -162,9 +198,17 @@ def test_ackermann_by_hand():
     left, right = np.array([0.0, -700.0, 0.0]), np.array([0.0, 700.0, 0.0])
     ideal = math.degrees(math.atan(1600.0 / (1600.0 / math.tan(math.radians(10.0)) - 1400.0)))
     assert ideal == pytest.approx(11.777, abs=1e-3)
-    pct, radius = ackermann(left, right, 10.0, -ideal, 0.0, 1600.0)
+    pct, lotus, outer = ackermann(left, right, 10.0, -ideal, 0.0, 1600.0)
     assert pct == pytest.approx(100.0, abs=1e-9)
-    assert radius == pytest.approx(1600.0 / math.sin(math.radians(10.0)), abs=1e-9)
+    assert outer == pytest.approx(1600.0 / math.sin(math.radians(10.0)), abs=1e-9)
+    # Lotus' radius: the mean of the two wheels' distances along the rear-axle line to where their
+    # axes meet it, 9074.0 and 7674.0 mm; at true Ackermann both meet at one centre, 8374.0 mm from
+    # the centre line
+    assert lotus == pytest.approx(1600.0 / math.tan(math.radians(10.0)) - 700.0, abs=1e-9)
+    # parallel steer at 10 deg: both axes meet the line 9074.0 mm from their own wheel
+    assert ackermann(left, right, 10.0, -10.0, 0.0, 1600.0)[1] == pytest.approx(
+        1600.0 / math.tan(math.radians(10.0)), abs=1e-9
+    )
     assert ackermann(left, right, 10.0, -10.0, 0.0, 1600.0)[0] == pytest.approx(0.0, abs=1e-9)  # parallel
     half = 10.0 + 0.5 * (ideal - 10.0)
     assert ackermann(left, right, 10.0, -half, 0.0, 1600.0)[0] == pytest.approx(50.0, abs=1e-9)
@@ -180,7 +224,10 @@ def test_ackermann_columns_need_a_wheelbase(problem, steering):
     if has:
         assert math.isnan(steering.loc[0.0, "ackermann_pct"])
         assert steering.loc[5.0, "ackermann_pct"] == pytest.approx(steering.loc[-5.0, "ackermann_pct"])
-        assert steering.loc[40.0, "turning_radius_mm"] < steering.loc[5.0, "turning_radius_mm"]
+        for column in ("turning_radius_mm", "turning_radius_outer_mm"):
+            assert steering.loc[40.0, column] < steering.loc[5.0, column]
+        # the outer wheel runs outside the mean of the two: Lotus' radius is the smaller
+        assert steering.loc[40.0, "turning_radius_mm"] < steering.loc[40.0, "turning_radius_outer_mm"]
 
 
 @pytest.fixture(scope="module")

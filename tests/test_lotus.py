@@ -6,7 +6,8 @@ points are whole millimetres) and two public ones with points printed to 0.01 mm
 last printed digit) wherever we reproduce it. Two are not reproduced exactly, and the test says
 what the difference is:
 
-- roll-centre height: ours is the derivative (the contact point's velocity in bump); Lotus is
+- roll-centre height: ours is the derivative (the velocity in bump of the wheel's material point
+  at the contact patch, the same as the geometric contact point's at zero camber); Lotus is
   0.03, 0.06 and 0.02 mm higher in the three reports. A one-sided difference over 0.05 mm of
   rebound reproduces all three (49.79, 293.64, 196.90 against 196.89, the last within the
   effect of the 0.01 mm rounding of the printed points, 0.015 mm rms): Lotus evaluates the

@@ -60,7 +60,7 @@ def test_curve_columns_and_grid(base, problem):
 
 def test_result_to_dict_is_the_promised_shape(base):
     d = base.to_dict()
-    assert list(d) == ["design_factors", "performance", "converged", "error"]
+    assert list(d) == ["design_factors", "performance", "converged", "error", "centring", "notes"]
     assert d["converged"] is True and d["error"] == ""
     assert set(d["performance"]) == {
         "max_rack_force_N", "slip_at_max_deg", "ay_at_max_mps2", "on_centre_rate_N_per_deg",

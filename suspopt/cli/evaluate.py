@@ -57,5 +57,5 @@ def run(args) -> int:
             print("offsets: " + ", ".join(f"{k}={v:g}" for k, v in result.offsets.items()))
         print(_table(f"Design factors ({args.convention})", result.design_factors))
         print(_table("Steering performance", result.performance))
-        print("converged" if result.converged else f"FAILED: {result.error}")
+        print(result.summary)
     return 0 if result.converged else 1

@@ -14,7 +14,7 @@ finds it by name.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -123,6 +123,18 @@ class RigidCorner:
         return p[self.WHEEL_CENTRE] + self.loaded_radius * m.unit(down)
 
 
+def material_velocity(x, x_dot, point):
+    """Velocity of the knuckle's material point at ``point`` for a pose rate x_dot.
+
+    The rigid-body velocity Om_dot + w x (point - Om): the velocity of the wheel's own point at
+    the contact patch, which moves about the front-view instant centre; not the rate of the
+    geometric contact point (the wheel circle's lowest point), which slides round the tyre as the
+    wheel turns.
+    """
+    e, e_dot = pose_quaternion(x), pose_quaternion(x_dot)
+    return pose_origin(x_dot) + m.cross(angular_velocity(e, e_dot), point - pose_origin(x))
+
+
 def ground_normal(roll_rad):
     """Normal of the ground seen from the body, rolled by phi with its left side dropping."""
     return m.vertcat(0, -m.sin(roll_rad), m.cos(roll_rad))
@@ -148,7 +160,13 @@ class CornerType:
       configurations (NumPy, metres), each text naming the points;
     - ``held``: the column name of its held suspension coordinate (``strut_length_mm``);
     - ``static_angles``: True if the problem's ``[wheel]`` table sets static camber and toe
-      (McPherson); False if they come from the points (a double wishbone's spindle).
+      (McPherson); False if they come from the points (a double wishbone's spindle);
+    - ``moves_with``: ``{point: (followers, ...)}``, points an offset of ``point`` moves by the
+      same amount (a double wishbone's ``wheel_centre`` carries its ``spindle``, so the spin axis
+      and with it static camber and toe stay as they are). Every offset is applied through
+      :meth:`offset_matrix`, so a sweep, the inverse design and the tolerances agree;
+    - ``roll_centre``: which roll centre its ``roll_centre_height_mm`` design factor is (one line,
+      for the outputs' notes).
     """
 
     name: str
@@ -159,6 +177,8 @@ class CornerType:
     checks: Callable
     held: str
     static_angles: bool
+    moves_with: dict = field(default_factory=dict, hash=False)
+    roll_centre: str = "the kinematic roll centre (contact point through the front-view instant centre)"
 
     @property
     def offsets(self) -> tuple[str, ...]:
@@ -173,6 +193,23 @@ class CornerType:
     @property
     def n_coordinates(self) -> int:
         return 3 * len(self.points)
+
+    def moved_points(self, point: str) -> tuple[str, ...]:
+        """The points an offset of ``point`` moves: the point itself and its followers."""
+        return (point, *self.moves_with.get(point, ()))
+
+    def offset_matrix(self) -> np.ndarray:
+        """(coordinates x offsets): the coordinate displacement of a unit offset, column by column.
+
+        The identity, plus a 1 at every follower's coordinate (``moves_with``).
+        """
+        n = self.n_coordinates
+        out = np.zeros((n, n))
+        for i, point in enumerate(self.points):
+            for c in range(3):
+                for moved in self.moved_points(point):
+                    out[3 * self.points.index(moved) + c, 3 * i + c] = 1.0
+        return out
 
 
 # -- helpers of the mechanism checks (NumPy, rows of configurations, m) ---------------------------
@@ -190,6 +227,37 @@ def distance_to_line_rows(p, a, b):
     u = d / norm_rows(d)[:, None]
     r = p - a
     return norm_rows(r - np.sum(r * u, axis=1)[:, None] * u)
+
+
+# plausibility bounds of a design (docs/model.md §2.5): beyond them the closure still "converges",
+# to numbers no corner gives (a KPI of -77 deg gave a rack force of -9.2e18 N)
+MAX_AXIS_ANGLE_DEG = 45.0  # |KPI| and |castor|: a steering axis leaning further is no steering axis
+MAX_WHEEL_ANGLE_DEG = 30.0  # |static camber| and |static toe| from the points
+MAX_DAMPER_RATIO = 10.0  # wheel travel per unit of damper travel: a damper that barely moves
+
+
+def axis_angles_ok(lower, upper):
+    """|KPI| (front view) and |castor| (side view) of the axis lower-upper within MAX_AXIS_ANGLE_DEG.
+
+    Rows whose axis does not point up are left to the check that says so (True here).
+    """
+    d = upper - lower
+    up = d[:, 2] >= MIN_LENGTH_M
+    limit = np.tan(np.radians(MAX_AXIS_ANGLE_DEG))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        kpi_ok = np.abs(d[:, 1]) <= limit * d[:, 2]
+        castor_ok = np.abs(d[:, 0]) <= limit * d[:, 2]
+    return ~up | kpi_ok, ~up | castor_ok
+
+
+def axis_angle_checks(lower, upper, names: str) -> list:
+    kpi_ok, castor_ok = axis_angles_ok(lower, upper)
+    return [
+        (kpi_ok, f"implausible: the steering axis {names} leans more than {MAX_AXIS_ANGLE_DEG:g}° "
+                 "in front view (|KPI|)"),
+        (castor_ok, f"implausible: the steering axis {names} leans more than {MAX_AXIS_ANGLE_DEG:g}° "
+                    "in side view (|castor|)"),
+    ]  # fmt: skip
 
 
 def outboard_of_axis(centre, lower, upper):

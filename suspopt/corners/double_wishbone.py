@@ -5,7 +5,10 @@ Points (left corner, suspopt frame, m):
 - body: ``lower_front_pivot``, ``lower_rear_pivot``, ``upper_front_pivot``, ``upper_rear_pivot``
   (the wishbones' pivots), ``inner_track_rod`` (on the rack), ``damper_upper``;
 - upright: ``lower_ball_joint``, ``upper_ball_joint``, ``outer_track_rod``, ``wheel_centre`` and
-  ``spindle`` (the inner end of the spin axis: static camber and toe come from it);
+  ``spindle`` (the inner end of the spin axis: static camber and toe come from it); an offset of
+  the ``wheel_centre`` moves the ``spindle`` with it (``SPEC.moves_with``), so it moves the wheel
+  and keeps its static camber and toe, as an offset of h8 does on a McPherson corner; only an
+  offset of the ``spindle`` turns the spin axis;
 - lower wishbone: ``damper_lower`` (the damper acts on the lower wishbone).
 
 The upright is a rigid body with pose x = (Om, e), Om its origin (the lower ball joint at design)
@@ -22,23 +25,30 @@ s along +y):
 
 The damper length is the held suspension coordinate of the load case, as the strut length is for
 McPherson. The steering axis runs through the two ball joints. The roll centre is the kinematic
-one (docs/model.md §3.3): the line through the contact point perpendicular to the contact
-point's front-view velocity in bump, where it crosses the car's centre plane.
+one (docs/model.md §3.3): the line through the contact point perpendicular to the front-view
+velocity in bump of the upright's material point there (the line through the front-view instant
+centre), where it crosses the car's centre plane.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from suspopt.core import maths as m
 from suspopt.core.geometry import foot_on_line
 from suspopt.corners.base import (
+    MAX_DAMPER_RATIO,
+    MAX_WHEEL_ANGLE_DEG,
     MIN_LENGTH_M,
     POSE_SIZE,
     CornerType,
     RigidCorner,
+    axis_angle_checks,
     distance_to_line_rows,
     length_residual,
+    material_velocity,
     norm_rows,
     outboard_of_axis,
     pose_quaternion,
@@ -146,15 +156,17 @@ class DoubleWishboneCorner(RigidCorner):
     def roll_centre_z(self, x, contact):
         """Kinematic roll centre height at pose x [m, frame z] (module docstring).
 
-        The contact point's velocity in bump is d contact / d L at fixed rack, by the implicit
-        function theorem on the closure; the roll centre is where the line through the contact
-        point perpendicular to its front-view velocity meets y = 0.
+        The pose's rate in bump is d x / d L at fixed rack, by the implicit function theorem on
+        the closure; the velocity is that of the upright's material point at the contact patch
+        (:func:`~suspopt.corners.base.material_velocity`, perpendicular to the line from the
+        front-view instant centre), and the roll centre is where the line through the contact
+        point perpendicular to it meets y = 0.
         """
         xs, ls = m.sym("x_rc", POSE_SIZE), m.sym("L_rc")
         closure = self.residual(xs, ls, 0)
         x_l = -m.solve(m.jacobian(closure, xs), m.jacobian(closure, ls))
         point = self.contact_point(xs, m.vertcat(0, 0, 1))
-        velocity = m.jacobian(point, xs) @ x_l
+        velocity = material_velocity(xs, x_l, point)
         z = point[2] + point[1] * velocity[1] / velocity[2]
         # the pose's damper length: the one that closes equation 6 at x
         length = m.norm(self.damper_lower(x) - self.points["damper_upper"])
@@ -164,9 +176,37 @@ class DoubleWishboneCorner(RigidCorner):
         return self.roll_centre_z(self.design_pose(), contact)
 
 
+def _static_angles_ok(p: dict):
+    """|static camber| and |static toe| of the spin axis spindle -> wheel_centre within the bound
+    (the definitions of the kinematic sweeps: front-view and top-view angles)."""
+    a = p["wheel_centre"] - p["spindle"]
+    inboard = p["spindle"][:, 1] - p["wheel_centre"][:, 1] >= MIN_LENGTH_M
+    limit = np.tan(np.radians(MAX_WHEEL_ANGLE_DEG))
+    camber_ok = np.abs(a[:, 2]) <= limit * np.abs(a[:, 1])
+    toe_ok = np.abs(a[:, 0]) <= limit * np.abs(a[:, 1])
+    return ~inboard | camber_ok, ~inboard | toe_ok  # no spin axis: said by its own check
+
+
+def _damper_moves(p: dict):
+    """The damper changes length with wheel travel: at the design, per unit turn of the lower
+    wishbone, the lower ball joint's vertical speed over the damper's rate of length is at most
+    MAX_DAMPER_RATIO (a damper across the wishbone's motion gave damper ratios of 1e16)."""
+    front, rear = p["lower_front_pivot"], p["lower_rear_pivot"]
+    axis = (rear - front) / norm_rows(rear - front)[:, None]
+    joint_speed = np.cross(axis, p["lower_ball_joint"] - front)[:, 2]
+    damper = p["damper_lower"] - p["damper_upper"]
+    damper_rate = np.sum(np.cross(axis, p["damper_lower"] - front) * damper, axis=1) / norm_rows(damper)
+    return np.abs(joint_speed) <= MAX_DAMPER_RATIO * np.abs(damper_rate)
+
+
 def mechanism_checks(p: dict) -> list:
-    """The checks of docs/model.md §2.5 on rows of points (m): (ok per row, what is wrong)."""
+    """The checks of docs/model.md §2.5 on rows of points (m): (ok per row, what is wrong).
+
+    The last ones are plausibility bounds (``implausible: ...``): shapes that close but give
+    numbers no corner has.
+    """
     lbj, ubj = p["lower_ball_joint"], p["upper_ball_joint"]
+    camber_ok, toe_ok = _static_angles_ok(p)
     checks = []
     for arm in ("lower", "upper"):
         front, rear, joint = p[f"{arm}_front_pivot"], p[f"{arm}_rear_pivot"], p[f"{arm}_ball_joint"]
@@ -189,10 +229,17 @@ def mechanism_checks(p: dict) -> list:
          "the outer_track_rod lies on the steering axis (no steering arm)"),
         (outboard_of_axis(p["wheel_centre"], lbj, ubj),
          "the wheel_centre is inboard of the steering axis lower_ball_joint-upper_ball_joint"),
+        *axis_angle_checks(lbj, ubj, "lower_ball_joint-upper_ball_joint"),
+        (camber_ok, f"implausible: the spindle puts static camber beyond ±{MAX_WHEEL_ANGLE_DEG:g}°"),
+        (toe_ok, f"implausible: the spindle puts static toe beyond ±{MAX_WHEEL_ANGLE_DEG:g}°"),
+        (_damper_moves(p),
+         f"implausible: the damper damper_lower-damper_upper barely changes length with wheel travel "
+         f"(a damper ratio beyond MAX_DAMPER_RATIO = {MAX_DAMPER_RATIO:g})"),
     ]  # fmt: skip
 
 
 SPEC = CornerType(
     name="double_wishbone", label="double wishbone", points=POINTS, default_factors=FACTORS,
     corner=DoubleWishboneCorner, checks=mechanism_checks, held="damper_length_mm", static_angles=False,
+    moves_with={"wheel_centre": ("spindle",)},
 )  # fmt: skip

@@ -17,7 +17,9 @@ Another corner type names its own points (a double wishbone's are described in
 :mod:`suspopt.corners.double_wishbone`); the registry :mod:`suspopt.corners` knows them all.
 
 An offset is named ``POINT_dC_mm`` (C in x, y, z; ``h3_dz_mm``, ``lower_ball_joint_dx_mm``) and
-moves coordinate C of that point by that many millimetres in suspopt's frame. The thesis' study
+moves coordinate C of that point by that many millimetres in suspopt's frame, and with it the
+points that follow it (a double wishbone's ``wheel_centre`` carries its ``spindle``:
+``CornerType.moves_with``). The thesis' study
 moves h3 x,y,z, h4 x,y,z and h8 x,y; a double wishbone's default study moves both ball joints in
 x, y, z and the wheel centre in x, y.
 """
@@ -78,6 +80,13 @@ def offset_index(name: str) -> int:
     return 3 * corners.get(type_of_point(h)).points.index(h) + c
 
 
+def offset_column(name: str) -> np.ndarray:
+    """The coordinate displacement [per unit] of one offset in the flat vector of its type: a 1 at
+    its own coordinate and at its point's followers' (``CornerType.moves_with``)."""
+    h, _ = parse_offset_name(name)
+    return corners.get(type_of_point(h)).offset_matrix()[:, offset_index(name)]
+
+
 def check_offsets_fit(names, suspension: str, where: str = "offsets") -> None:
     """Every offset must name a point of this suspension type."""
     for name in names:
@@ -99,7 +108,9 @@ def apply_offsets(hardpoints_mm: dict, offsets: dict) -> dict:
         value = float(value)
         if not np.isfinite(value):
             raise ProblemError(f"{name}: offset must be finite, got {value}")
-        moved[h][c] += value
+        for point in corners.get(type_of_point(h)).moved_points(h):
+            if point in moved:
+                moved[point][c] += value
     return {h: tuple(p) for h, p in moved.items()}
 
 

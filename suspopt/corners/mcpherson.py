@@ -33,6 +33,7 @@ from suspopt.corners.base import (
     MIN_LENGTH_M,
     CornerType,
     RigidCorner,
+    axis_angle_checks,
     distance_to_line_rows,
     length_residual,
     norm_rows,
@@ -169,10 +170,11 @@ def mechanism_checks(p: dict) -> list:
         outboard_of_axis(p["h8"], p["h3"], p["h4"]),
         "the wheel centre h8 is inboard of the steering axis h3-h4",
     ))  # fmt: skip
-    return checks
+    return checks + axis_angle_checks(p["h3"], p["h4"], "h3-h4")
 
 
 SPEC = CornerType(
     name="mcpherson", label="McPherson", points=HARDPOINTS, default_factors=THESIS_FACTORS,
     corner=McPhersonCorner, checks=mechanism_checks, held="strut_length_mm", static_angles=True,
+    roll_centre="the thesis' arm-line construction (the load case's roll axis too)",
 )  # fmt: skip

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from suspopt import corners
 from suspopt.core.geometry import CONVENTIONS, DESIGN_FACTORS
 from suspopt.corners.hardpoints import flat_m
 from suspopt.errors import ProblemError
@@ -15,6 +16,17 @@ from suspopt.model.engine import engine_for
 from suspopt.model.performance import CURVE_COLUMNS, PERFORMANCE, evaluate_batch, spp_function
 
 __all__ = ["Result", "dense_curve", "engine_for", "evaluate", "performance_function"]
+
+
+def factor_notes(suspension: str) -> list[str]:
+    """Which roll centre and which trail the design factors are (there are two of each)."""
+    spec = corners.get(suspension)
+    return [
+        f"roll_centre_height_mm is {spec.roll_centre}; `suspopt kinematics` prints the kinematic one",
+        "castor_trail_mm is the ground castor trail (contact point to where the steering axis meets the "
+        "ground); `suspopt kinematics` also prints Lotus' mechanical_trail_mm, its side-view distance "
+        "to the axis (castor trail × cos castor)",
+    ]
 
 
 def finite_or_none(value) -> float | None:
@@ -37,7 +49,12 @@ class Result:
         ``converged`` per point (a point that failed is NaN there).
     converged : bool
     error : str
-        Empty when converged; otherwise the cause.
+        Empty when converged; otherwise the cause (a design whose rack force is negative at
+        every ay fails with :data:`~suspopt.model.performance.NOT_CENTRING`).
+    centring : bool or None
+        True where the rack force is positive (centring) at every grid ay above 0; False where it
+        is not (a converged design whose force turns negative at high ay, or one that fails as not
+        centring); None where the curve did not converge.
     """
 
     design_factors: dict
@@ -47,6 +64,22 @@ class Result:
     error: str = ""
     offsets: dict = field(default_factory=dict)
     convention: str = "iso"
+    centring: bool | None = None
+    notes: list = field(default_factory=list)  # which roll centre and trail (:func:`factor_notes`)
+
+    @property
+    def summary(self) -> str:
+        """The notes and the status, as the command line prints them under the tables."""
+        return "\n".join([*(f"note: {n}" for n in self.notes), self.status])
+
+    @property
+    def status(self) -> str:
+        """One line: converged (saying so where the force is not centring at every ay) or FAILED."""
+        if not self.converged:
+            return f"FAILED: {self.error}"
+        if self.centring is False:
+            return "converged; not centring at every ay: the rack force turns negative at high ay (the curve)"
+        return "converged"
 
     def to_dict(self) -> dict:
         return {
@@ -54,6 +87,8 @@ class Result:
             "performance": dict(self.performance),
             "converged": bool(self.converged),
             "error": self.error,
+            "centring": self.centring,
+            "notes": list(self.notes),
         }
 
 
@@ -82,6 +117,8 @@ def evaluate(problem, offsets: dict | None = None, convention: str = "iso") -> R
         error=batch.errors[0],
         offsets=offsets,
         convention=convention,
+        centring=None if batch.centring[0] is None else bool(batch.centring[0]),
+        notes=factor_notes(problem.suspension),
     )
 
 

@@ -29,15 +29,21 @@ Definitions (left wheel, suspopt frame x rearward, y right, z up; mm and degrees
   point to the steering axis, positive when the axis meets the ground ahead of the contact point
   (Lotus' "mechanical trail": the castor trail at the ground times cos(castor));
 - the kinematic roll centre: each wheel's line, in front view, through its contact point and
-  perpendicular to the contact point's velocity in bump (d/dL at fixed rack); in the bump sweep
+  perpendicular to the velocity in bump (d/dL at fixed rack) of the wheel's material point at the
+  contact patch, so the line through the front-view instant centre (Lotus' construction; the
+  geometric contact point, the wheel circle's lowest point, slides round the tyre as camber
+  changes, and its rate is used only for the damper ratio, whose vertical part is the same); in the bump sweep
   the left line meets the mirrored right one on the centre plane, in roll the two lines meet
   off it;
 - ``ackermann_pct``: 100 (d_i - d_o) / (d_i,ideal - d_o), d the steer angles (toe change from
   static, positive toward the turn) of the inner and outer wheel, d_i,ideal the inner angle whose
   wheel axis (top view, through the inner contact point) passes through the outer wheel's turn
-  centre on the rear-axle line; ``turning_radius_mm`` is the distance of the outer contact point
-  from that centre. Both need ``[vehicle] wheelbase_mm`` (without it the columns are left out);
-  straight ahead they are undefined (NaN in a converged row).
+  centre on the rear-axle line; ``turning_radius_mm`` is Lotus' turning radius, wheelbase
+  (cot d_o + cot d_i) / 2 (the mean of the two wheels' distances along the rear-axle line to where
+  their axes meet it), and ``turning_radius_outer_mm`` the distance of the outer contact point
+  from its own turn centre (the column ``turning_radius_mm`` held before model version 4). All
+  three need ``[vehicle] wheelbase_mm`` (without it the columns are left out); straight ahead
+  they are undefined (NaN in a converged row).
 """
 
 from __future__ import annotations
@@ -51,7 +57,7 @@ import pandas as pd
 from suspopt import corners
 from suspopt.core import maths as m
 from suspopt.core.geometry import STEERING_AXIS_FACTORS, design_factors
-from suspopt.corners.base import STATE_SIZE, ground_normal, state_pose, state_strut_length
+from suspopt.corners.base import STATE_SIZE, ground_normal, material_velocity, state_pose, state_strut_length
 from suspopt.corners.hardpoints import flat_m
 from suspopt.model.axle import ACCEPT_M, MAX_ITER, TOL_M
 from suspopt.model.engine import engine_for
@@ -87,7 +93,7 @@ def bump_columns(problem) -> tuple:
 
 STEERING_COLUMNS = (
     "rack_travel_mm", "toe_left_deg", "toe_right_deg", "camber_left_deg", "camber_right_deg",
-    "ackermann_pct", "turning_radius_mm", "converged",
+    "ackermann_pct", "turning_radius_mm", "turning_radius_outer_mm", "converged",
 )  # fmt: skip
 ROLL_COLUMNS = (
     "roll_deg", "camber_left_deg", "camber_right_deg", "toe_left_deg", "toe_right_deg",
@@ -95,8 +101,8 @@ ROLL_COLUMNS = (
 )  # fmt: skip
 # what one solved state gives, read back by name
 STATE = m.Layout(
-    "contact", "contact_velocity", "wheel_centre", "axis_lower", "axis_upper", "spin_axis",
-    "residual", "coordinate",
+    "contact", "contact_velocity", "material_velocity", "wheel_centre", "axis_lower", "axis_upper",
+    "spin_axis", "residual", "coordinate",
 )  # fmt: skip
 _SIZES = {"residual": 1, "coordinate": 1}
 
@@ -132,8 +138,8 @@ class SweepSolvers:
         self.bump_height = m.Function(
             "sweep_height", [y, hp], [c.contact_point(x, up)[2] - self.design_contact_z]
         )
-        # outputs of a solved state: the contact point's velocity in L by the implicit function
-        # theorem on the closure at fixed rack
+        # outputs of a solved state: the velocities in L (of the geometric contact point and of the
+        # wheel's material point there) by the implicit function theorem on the closure at fixed rack
         s, phi = m.sym("s"), m.sym("phi")
         closure = c.residual(x, length, s)
         x_l = -m.solve(m.jacobian(closure, x), m.jacobian(closure, length))
@@ -143,6 +149,7 @@ class SweepSolvers:
         values = {
             "contact": contact,
             "contact_velocity": m.jacobian(contact, x) @ x_l,
+            "material_velocity": material_velocity(x, x_l, contact),
             "wheel_centre": c.wheel_centre(x),
             "axis_lower": lower,
             "axis_upper": upper,
@@ -300,7 +307,7 @@ def travel_curves(problem, offsets=None, travel_mm=None, rack_travel_mm: float =
             row["mechanical_trail_mm"] = mechanical_trail(contact, lower, upper)
             row["half_track_change_mm"] = design["contact"][1] * 1e3 - contact[1]
             row["track_change_mm"] = 2.0 * row["half_track_change_mm"]
-            rc = roll_centre_line_z(v["contact"], v["contact_velocity"])
+            rc = roll_centre_line_z(v["contact"], v["material_velocity"])
             row["roll_centre_height_mm"] = 1e3 * (rc - v["contact"][2])
             row["damper_ratio"] = abs(v["contact_velocity"][2])
         rows.append(row)
@@ -312,14 +319,24 @@ def _steer_angles(toe_left, toe_right, toe0):
     return toe_left - toe0, -(toe_right - toe0)
 
 
+WHEELBASE_COLUMNS = ("ackermann_pct", "turning_radius_mm", "turning_radius_outer_mm")
+
+
+def lotus_turning_radius(d_outer_deg, d_inner_deg, wheelbase_mm) -> float:
+    """Lotus' turning radius [mm]: wheelbase (cot d_outer + cot d_inner) / 2, steer angles [deg]."""
+    cot_outer, cot_inner = (1.0 / math.tan(math.radians(d)) for d in (d_outer_deg, d_inner_deg))
+    return 0.5 * wheelbase_mm * (cot_outer + cot_inner)
+
+
 def ackermann(contact_left, contact_right, toe_left, toe_right, toe0, wheelbase_mm):
-    """Ackermann % and turning radius [mm] (module docstring); NaN straight ahead.
+    """Ackermann %, Lotus' turning radius and the outer wheel's [mm] (module docstring); NaN straight
+    ahead.
 
     Contact points [mm] of the left and right wheel (suspopt frame), toe [deg] as in the table.
     """
     d_left, d_right = _steer_angles(toe_left, toe_right, toe0)
     if wheelbase_mm is None or d_left + d_right == 0:
-        return math.nan, math.nan
+        return math.nan, math.nan, math.nan
     right_turn = d_left + d_right > 0
     # (forward, toward the turn) coordinates; the rear axle lies a wheelbase behind the front
     side = 1.0 if right_turn else -1.0
@@ -328,19 +345,20 @@ def ackermann(contact_left, contact_right, toe_left, toe_right, toe0, wheelbase_
     d_inner = math.radians(side * (d_right if right_turn else d_left))
     rear = -(0.5 * (contact_left[0] + contact_right[0]) + wheelbase_mm)
     f_o, l_o, f_i, l_i = -outer[0], side * outer[1], -inner[0], side * inner[1]
-    if d_outer <= 0:
-        return math.nan, math.nan
+    if d_outer <= 0 or d_inner <= 0:
+        return math.nan, math.nan, math.nan
     centre_l = l_o + (f_o - rear) / math.tan(d_outer)
     ideal = math.atan2(f_i - rear, centre_l - l_i)
     radius = (f_o - rear) / math.sin(d_outer)
-    return 100.0 * (d_inner - d_outer) / (ideal - d_outer), radius
+    lotus = lotus_turning_radius(math.degrees(d_outer), math.degrees(d_inner), wheelbase_mm)
+    return 100.0 * (d_inner - d_outer) / (ideal - d_outer), lotus, radius
 
 
 def steering_sweep(problem, offsets=None, rack_mm=None):
     """The rack sweep with both contact points at their static height (STEERING_COLUMNS).
 
-    ``ackermann_pct`` and ``turning_radius_mm`` are left out when the problem has no
-    ``[vehicle] wheelbase_mm``.
+    ``ackermann_pct``, ``turning_radius_mm`` and ``turning_radius_outer_mm`` are left out when the
+    problem has no ``[vehicle] wheelbase_mm``.
     """
     graph, hp, sv, y0 = _setup(problem, offsets)
     if rack_mm is None:
@@ -369,24 +387,20 @@ def steering_sweep(problem, offsets=None, rack_mm=None):
             left, right = sv.values(hp, y_left, s * 1e-3), sv.values(hp, y_right, -s * 1e-3)
             row["camber_left_deg"], row["toe_left_deg"] = wheel_angles_fv(left["spin_axis"])
             row["camber_right_deg"], row["toe_right_deg"] = wheel_angles_fv(right["spin_axis"])
-            row["ackermann_pct"], row["turning_radius_mm"] = ackermann(
+            row["ackermann_pct"], row["turning_radius_mm"], row["turning_radius_outer_mm"] = ackermann(
                 left["contact"] * 1e3, _mirror(right["contact"]) * 1e3, row["toe_left_deg"],
                 row["toe_right_deg"], toe0, wheelbase,
             )  # fmt: skip
         rows.append(row)
     # the ideal inner angle and the turn centre need the wheelbase: without it both are left out
-    columns = [
-        c
-        for c in STEERING_COLUMNS
-        if wheelbase is not None or c not in ("ackermann_pct", "turning_radius_mm")
-    ]
+    columns = [c for c in STEERING_COLUMNS if wheelbase is not None or c not in WHEELBASE_COLUMNS]
     return pd.DataFrame(rows, columns=columns)
 
 
 def static_roll_centre_z(sv, hp, y0) -> float:
     """Height z of the static kinematic roll centre in the body frame [m]."""
     v = sv.values(hp, y0, 0.0)
-    return roll_centre_line_z(v["contact"], v["contact_velocity"])
+    return roll_centre_line_z(v["contact"], v["material_velocity"])
 
 
 def _ground_frame(phi):
@@ -439,8 +453,8 @@ def roll_sweep(problem, offsets=None, roll_deg=None):
                 _against_ground(right["spin_axis"], phi)
             )
             centre = _line_meet(
-                left["contact"], left["contact_velocity"],
-                _mirror(right["contact"]), _mirror(right["contact_velocity"]),
+                left["contact"], left["material_velocity"],
+                _mirror(right["contact"]), _mirror(right["material_velocity"]),
             )  # fmt: skip
             along, n = _ground_frame(-phi)
             # where the centre plane y = 0 meets the ground (the left contact point lies on it)

@@ -41,6 +41,10 @@ MAX_REFINE = 60  # regula-falsi steps; the Illinois variant needs about 8 at REL
 DIVERGED_M = 1.0  # a residual above 1 m is no near miss: the solve ran away
 NESTED_TOL = 1e-10  # nested Newton on dF/day, in kN per m/s²: 1e-7 N per m/s²
 NESTED_MAX_ITER = 50
+# a rack force beyond this is no steering system's (ten tonnes on the rack): a runaway solve of a
+# corner that is barely a mechanism, reported as a failure, never as a result
+MAX_RACK_FORCE_N = 1e5
+NOT_CENTRING = "not centring: the rack force is negative at every ay"
 
 
 @dataclass
@@ -56,6 +60,9 @@ class BatchResult:
     converged: np.ndarray  # (n,)
     errors: list
     mechanism_ok: np.ndarray | None = None  # (n,): False where the corner is no mechanism
+    # (n,): True where the rack force is positive (centring) at every grid ay above 0, False
+    # where it is not, None (unknown) where the curve did not converge at every grid point
+    centring: np.ndarray | None = None
 
 
 def window_rates(force_lo, force_hi, slip_lo, slip_hi, window) -> dict:
@@ -125,7 +132,10 @@ def evaluate_batch(engine, hp: np.ndarray) -> BatchResult:
             f"load_case.ay_max_mps2 = {prob.load_case.ay_max_mps2:g} m/s² is beyond the axle's "
             f"grip limit of {limit:.6g} m/s²; no slip angle gives m·ay there"
         )
-        return BatchResult(perf, curves, point_ok, np.zeros(n, dtype=bool), [msg] * n, np.ones(n, dtype=bool))
+        return BatchResult(
+            perf, curves, point_ok, np.zeros(n, dtype=bool), [msg] * n, np.ones(n, dtype=bool),
+            np.full(n, None, dtype=object),
+        )  # fmt: skip
 
     rows = np.repeat(hp, len(ays), axis=0)
     batch = engine.points(rows, np.tile(ays, n))
@@ -147,6 +157,24 @@ def evaluate_batch(engine, hp: np.ndarray) -> BatchResult:
         curves[:, :, col] = np.where(point_ok, vals[:, :k, POINT.index(name)], np.nan)
     force = vals[:, :, POINT.index("rack_force_N")]
     slip = vals[:, :, POINT.index("slip_deg")]
+    with np.errstate(invalid="ignore"):
+        absurd = converged & ~(np.abs(np.where(ok, force, 0.0)) <= MAX_RACK_FORCE_N).all(axis=1)
+    for i in np.nonzero(absurd)[0]:
+        j = int(np.argmax(np.where(ok[i], np.abs(force[i]), 0.0)))
+        converged[i] = False
+        errors[i] = (
+            f"implausible: a rack force of {force[i, j]:.3g} N at ay = {ays[j]:.4g} m/s² is beyond "
+            f"{MAX_RACK_FORCE_N:g} N (MAX_RACK_FORCE_N): the corner is barely a mechanism"
+        )
+    # centring: the force pushes the wheels back to straight ahead at every grid ay above 0
+    centring = np.full(n, None, dtype=object)
+    above = grid > 0
+    known = ok[:, :k].all(axis=1) & converged
+    centring[known] = (force[known][:, :k][:, above] > 0).all(axis=1)
+    nowhere = known & (force[:, :k][:, above] <= 0).all(axis=1)
+    for i in np.nonzero(nowhere)[0]:  # no maximum to report: a failure, never a number
+        converged[i] = False
+        errors[i] = NOT_CENTRING
 
     # on-centre and drop rates from the window ends, evaluated after the grid
     for j, (name, window) in enumerate(windows.items()):
@@ -172,7 +200,7 @@ def evaluate_batch(engine, hp: np.ndarray) -> BatchResult:
                 errors[i] = _failure_text(ay_star[i], at_max.values[j], coordinate)
     perf[~converged] = np.nan
     mechanism_ok = np.array([not fault for fault in faults], dtype=bool)
-    return BatchResult(perf, curves, point_ok, converged, errors, mechanism_ok)
+    return BatchResult(perf, curves, point_ok, converged, errors, mechanism_ok, centring)
 
 
 def forward_values(engine, hp: np.ndarray, convention: str = "iso"):

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from suspopt import corners
 from suspopt.core import maths as m
 from suspopt.corners.hardpoints import flat_m, offsets_of
 from suspopt.model.performance import PERFORMANCE, max_condition_values, rate_expressions
@@ -94,5 +95,6 @@ def local_sensitivities(engine, problem, offsets=None, ay_star: float | None = N
     for name, rate in rate_expressions(engine, hp).items():
         rows[name] = m.jacobian(rate, hp)
     fn = m.Function("local_sens", [hp, ay], [m.vertcat(*[rows[k] for k in PERFORMANCE])])
-    values = m.to_numpy(fn(hp_val, ay_star)) * 1e-3  # per m -> per mm
+    # per m -> per mm, per coordinate -> per offset (an offset moves its point's followers too)
+    values = m.to_numpy(fn(hp_val, ay_star)) @ corners.get(problem.suspension).offset_matrix() * 1e-3
     return pd.DataFrame(values, index=list(PERFORMANCE), columns=list(offsets_of(problem.suspension)))

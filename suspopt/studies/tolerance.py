@@ -216,7 +216,8 @@ def linearise_at(engine, hp: np.ndarray, values: np.ndarray, convention: str = "
     ay = nominal["ay_at_max_mps2"]
     at_end = abs(ay - problem.load_case.ay_max_mps2) <= 1e-12 * problem.load_case.ay_max_mps2
     q, jac = _chain(engine, convention, at_end)(hp, ay)
-    q, jac = m.to_numpy(q).ravel(), m.to_numpy(jac) * 1e-3
+    # per coordinate -> per offset: an offset moves its point's followers too (moves_with)
+    q, jac = m.to_numpy(q).ravel(), m.to_numpy(jac) @ corners.get(problem.suspension).offset_matrix() * 1e-3
     agree = bool(np.all(np.abs(q - values[0]) <= AGREE_REL_TOL * np.maximum(np.abs(values[0]), 1.0)))
     frame = pd.DataFrame(jac, index=list(QUANTITIES), columns=list(offsets_of(problem.suspension)))
     return Linearisation(nominal, frame, at_end, agree)
@@ -311,6 +312,7 @@ class ToleranceResult:
     samples: pd.DataFrame | None = field(default=None, repr=False)
     failed_samples: int = 0
     seed: int = 0
+    notes: list = field(default_factory=list)  # what a reader must know to read the sigmas
 
     def agreement(self) -> dict:
         """Monte Carlo sigma over first-order sigma, per quantity (None without a Monte Carlo)."""
@@ -340,6 +342,7 @@ class ToleranceResult:
             "offsets_mm": dict(self.offsets),
             "maximum_at_ay_max": self.at_end,
             "linearisation_agrees_with_forward_model": self.agree,
+            "notes": list(self.notes),
         }
         if self.samples is not None:
             doc.update(monte_carlo_failed_samples=self.failed_samples, seed=self.seed)
@@ -366,7 +369,22 @@ class ToleranceResult:
                 q = ratio[name]
                 line += f"{_num(r['mean']):>12s}{_num(r['sigma']):>12s}{'-' if q is None else f'{q:.3f}':>8s}"
             lines.append(line)
-        return "\n".join(lines)
+        return "\n".join(lines + [f"note: {n}" for n in self.notes])
+
+
+def angle_notes(suspension: str) -> list[str]:
+    """Why camber and toe scatter (or do not) on this corner type: one line."""
+    spec = corners.get(suspension)
+    if spec.static_angles:
+        return [
+            f"camber_deg and toe_deg: static camber and toe of a {spec.label} problem are inputs "
+            "([wheel] table), not results of the points, so their scatter is 0 by construction"
+        ]
+    followers = ", ".join(f"{p} carries {', '.join(f)}" for p, f in spec.moves_with.items())
+    return [
+        f"camber_deg and toe_deg of a {spec.label} come from its points (the spin axis), so they scatter "
+        f"with them{f' ({followers}, so only the others turn the wheel)' if followers else ''}"
+    ]
 
 
 def _num(v) -> str:
@@ -399,7 +417,7 @@ def tolerance(problem, sigmas, *, offsets: dict | None = None, monte_carlo: int 
     lin = linearise(problem, offsets, convention)
     result = ToleranceResult(
         lin.nominal, first_order(lin, tol), {}, dict(tol.sigmas_mm), lin.at_end, lin.agree,
-        lin.jacobian_per_mm, offsets, seed=seed,
+        lin.jacobian_per_mm, offsets, seed=seed, notes=angle_notes(problem.suspension),
     )  # fmt: skip
     if monte_carlo >= 2:
         design = problem.with_offsets(offsets)

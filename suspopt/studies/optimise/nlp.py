@@ -17,7 +17,7 @@ import numpy as np
 
 from suspopt.core import maths as m
 from suspopt.core.geometry import DESIGN_FACTORS
-from suspopt.corners.hardpoints import flat_m, offset_index
+from suspopt.corners.hardpoints import flat_m, offset_column
 from suspopt.errors import ProblemError
 from suspopt.model.engine import engine_for
 from suspopt.model.evaluate import finite_or_none
@@ -67,7 +67,7 @@ class TargetNlp:
         self.lbz, self.ubz = lo / self.scale, hi / self.scale
         select = np.zeros((engine.graph.n_hp, len(self.names)))
         for j, name in enumerate(self.names):
-            select[offset_index(name), j] = self.scale[j] * 1e-3
+            select[:, j] = offset_column(name) * self.scale[j] * 1e-3  # with its followers
         self.hp0 = flat_m(problem.hardpoints_mm)
         self.select = select  # scaled offsets -> hardpoint coordinates [m]
         all_goals = targets.targets + targets.constraints

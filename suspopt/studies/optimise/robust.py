@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from suspopt import corners
 from suspopt.core import maths as m
 from suspopt.core.geometry import DESIGN_FACTORS
 from suspopt.model.performance import PERFORMANCE, max_condition_values, rate_expressions
@@ -67,7 +68,9 @@ def variance_function(engine, convention: str, names: list, sigma_m: np.ndarray,
         rates = rate_expressions(engine, hp)
         grads.update({k: m.jacobian(v, hp) for k, v in rates.items() if k in names})
     s = m.DM(np.asarray(sigma_m, dtype=float))
-    terms = [grads[k].T * s for k in names]
+    # per coordinate -> per offset: a point's scatter moves its followers too (moves_with)
+    move = m.DM(corners.get(engine.problem.suspension).offset_matrix())
+    terms = [(grads[k] @ move).T * s for k in names]
     return m.Function("variances", [hp, a, interior], [m.vertcat(*[m.dot(t, t) for t in terms])])
 
 

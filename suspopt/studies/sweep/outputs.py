@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from suspopt.io.files import tmp_path_for, write_csv_atomic, write_parquet_atomic, write_text_atomic
+from suspopt.studies.sweep.chunks import centring_counts
 from suspopt.studies.sweep.store import META_KEY
 
 MAX_OVERLAID = 512  # curves drawn over each other in a figure; more are sampled down to this
@@ -45,6 +46,7 @@ def finish(out: Path, problem, result, plan: dict, fmt: str, n_chunks: int, t0, 
         "rows": len(result),
         "converged": int(result["converged"].sum()),
         "failed": int((~result["converged"]).sum()),
+        **centring_counts(result),  # of the failed and of the converged rows
         "wall_time_s": round(time.perf_counter() - t0, 3),  # files and figures included
         "compiled": compiled,
         "threads": threads,

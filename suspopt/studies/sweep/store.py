@@ -160,7 +160,7 @@ class ChunkStore:
     def expected_schemas(self):
         offsets = [(c, "int64" if c == "phase" else "double") for c in self.table.columns]
         rows = [("config_id", "int64"), *offsets, *[(c, "double") for c in (*DESIGN_FACTORS, *PERFORMANCE)],
-                ("converged", "bool"), ("error", "string")]  # fmt: skip
+                ("centring", "bool"), ("converged", "bool"), ("error", "string")]  # fmt: skip
         curves = [("config_id", "int64"), *[(c, "double") for c in CURVE_KEEP], ("converged", "bool")]
         return rows, curves
 
