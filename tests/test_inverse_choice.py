@@ -54,7 +54,10 @@ def test_issue_case_is_never_worse_than_the_base(problem):
     assert got >= base
     # never worse than the best start, by the same objective on the forward model's values
     objective = ((got - 100000) / 100000) ** 2
-    assert objective <= min(s["start_objective"] for s in result.starts) * (1 + 1e-12)
+    # (a start whose own design fails has no objective: since model version 4 start 1's design,
+    # whose rack force is negative at every ay, fails as not centring instead of scoring -0.0 N)
+    scored = [s["start_objective"] for s in result.starts if s["start_objective"] is not None]
+    assert scored and objective <= min(scored) * (1 + 1e-12)
     for s in result.starts:
         assert s["accepted"] or "is not the maximum of the curve" in s["reason"] or "fails" in s["reason"]
     assert any(not s["accepted"] for s in result.starts)
