@@ -21,8 +21,10 @@ __all__ = ["Result", "dense_curve", "engine_for", "evaluate", "performance_funct
 def factor_notes(suspension: str) -> list[str]:
     """Which roll centre and which trail the design factors are (there are two of each)."""
     spec = corners.get(suspension)
+    kinematic = spec.roll_centre.startswith("the kinematic")
     return [
-        f"roll_centre_height_mm is {spec.roll_centre}; `suspopt kinematics` prints the kinematic one",
+        f"roll_centre_height_mm is {spec.roll_centre}; `suspopt kinematics` prints "
+        + ("the same one" if kinematic else "the kinematic one"),
         "castor_trail_mm is the ground castor trail (contact point to where the steering axis meets the "
         "ground); `suspopt kinematics` also prints Lotus' mechanical_trail_mm, its side-view distance "
         "to the axis (castor trail × cos castor)",
