@@ -32,7 +32,7 @@ Definitions (left wheel, suspopt frame x rearward, y right, z up; mm and degrees
   perpendicular to the velocity in bump (d/dL at fixed rack) of the wheel's material point at the
   contact patch, so the line through the front-view instant centre (Lotus' construction; the
   geometric contact point, the wheel circle's lowest point, slides round the tyre as camber
-  changes, and its rate is used only for the damper ratio, whose vertical part is the same); in the bump sweep
+  changes: its rate serves only the damper ratio, whose vertical part is the same); in the bump sweep
   the left line meets the mirrored right one on the centre plane, in roll the two lines meet
   off it;
 - ``ackermann_pct``: 100 (d_i - d_o) / (d_i,ideal - d_o), d the steer angles (toe change from
@@ -345,12 +345,15 @@ def ackermann(contact_left, contact_right, toe_left, toe_right, toe0, wheelbase_
     d_inner = math.radians(side * (d_right if right_turn else d_left))
     rear = -(0.5 * (contact_left[0] + contact_right[0]) + wheelbase_mm)
     f_o, l_o, f_i, l_i = -outer[0], side * outer[1], -inner[0], side * inner[1]
-    if d_outer <= 0 or d_inner <= 0:
+    if d_outer <= 0:
         return math.nan, math.nan, math.nan
     centre_l = l_o + (f_o - rear) / math.tan(d_outer)
     ideal = math.atan2(f_i - rear, centre_l - l_i)
     radius = (f_o - rear) / math.sin(d_outer)
-    lotus = lotus_turning_radius(math.degrees(d_outer), math.degrees(d_inner), wheelbase_mm)
+    # an inner wheel not steered toward the turn has no axis line meeting the rear axle inside it
+    lotus = math.nan
+    if d_inner > 0:
+        lotus = lotus_turning_radius(math.degrees(d_outer), math.degrees(d_inner), wheelbase_mm)
     return 100.0 * (d_inner - d_outer) / (ideal - d_outer), lotus, radius
 
 
