@@ -143,11 +143,18 @@ class MF61(TyreModel):
 
 
 def tyre_path(name: str, source: str) -> Path:
-    """A tyre file named in a problem file: beside it, else among the tyres shipped with suspopt."""
+    """A tyre file named in a problem file: beside it, else (a bare or relative name only) among
+    the tyres shipped with suspopt. An absolute path is taken as it is: if it does not exist, that
+    is an error naming it, never another file of the same name."""
     from importlib import resources
 
     here = Path(source).parent if not source.startswith("<") else Path(".")
-    path = Path(name) if Path(name).is_absolute() else here / name
+    if Path(name).is_absolute():
+        if Path(name).is_file():
+            return Path(name)
+        what = "is not a file" if Path(name).exists() else "no such file"
+        raise ProblemError(f"tyre.file: {name}: {what} (an absolute path is used as it is)")
+    path = here / name
     if path.exists():
         return path
     shipped = resources.files("suspopt").joinpath("data", "tyres", Path(name).name)
