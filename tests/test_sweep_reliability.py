@@ -227,7 +227,7 @@ def test_cli_sweep_interrupted_at_many_moments(tmp_path, problem):
 # item 5: stale outputs and resume validation
 
 
-def test_a_new_sweep_removes_the_previous_sweeps_outputs(tmp_path, problem, monkeypatch):
+def test_a_new_sweep_removes_the_previous_sweeps_outputs_only(tmp_path, problem, monkeypatch):
     sweep(problem, out=tmp_path, **SMALL)
     (tmp_path / "analysis").mkdir()
     (tmp_path / "analysis" / "report.md").write_text("report of the old sweep")
@@ -247,7 +247,8 @@ def test_a_new_sweep_removes_the_previous_sweeps_outputs(tmp_path, problem, monk
     with pytest.raises(KeyboardInterrupt):
         sweep(problem, out=tmp_path, **{**SMALL, "seed": 2})
     left = sorted(p.name for p in tmp_path.iterdir())
-    assert left == ["chunks", "notes.txt", "plan.json"]
+    assert left == ["analysis", "chunks", "notes.txt", "plan.json"]  # the analysis is not the sweep's
+    assert (tmp_path / "analysis" / "report.md").read_text() == "report of the old sweep"
     assert json.loads((tmp_path / "plan.json").read_text())["seed"] == 2
     assert sorted(p.name for p in (tmp_path / "chunks").iterdir()) == [
         "curves_00000.parquet",
@@ -263,7 +264,8 @@ def test_a_new_sweep_keeps_other_files_and_the_problem_it_sweeps(tmp_path, probl
     own.mkdir()
     (own / "sweep.csv").write_text("a stale table\n")  # no plan, no manifest: not a sweep's directory
     sweep(problem, out=own, **{**SMALL, "samples": 8})
-    assert (own / "sweep.parquet").exists() and not (own / "sweep.csv").exists()  # never two tables
+    assert (own / "sweep.parquet").exists()
+    assert (own / "sweep.csv").read_text() == "a stale table\n"  # not the sweep's: never removed
     # sweeping the problem.toml an earlier sweep wrote, into the same directory
     again = load_problem(own / "problem.toml")
     text = (own / "problem.toml").read_text()
@@ -273,7 +275,7 @@ def test_a_new_sweep_keeps_other_files_and_the_problem_it_sweeps(tmp_path, probl
     with pytest.raises(KeyboardInterrupt):
         sweep(again, out=own, **{**SMALL, "samples": 8, "seed": 5})
     assert (own / "problem.toml").read_text() == text
-    assert sorted(p.name for p in own.iterdir()) == ["chunks", "plan.json", "problem.toml"]
+    assert sorted(p.name for p in own.iterdir()) == ["chunks", "plan.json", "problem.toml", "sweep.csv"]
 
 
 @pytest.fixture(scope="module")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import os
 import platform
 import sys
@@ -13,7 +14,9 @@ import numpy as np
 import pandas as pd
 
 from suspopt.io.files import tmp_path_for, write_csv_atomic, write_parquet_atomic, write_text_atomic
-from suspopt.studies.sweep.store import META_KEY
+from suspopt.studies.sweep.store import META_KEY, recorded_files
+
+log = logging.getLogger("suspopt")
 
 MAX_OVERLAID = 512  # curves drawn over each other in a figure; more are sampled down to this
 
@@ -31,13 +34,18 @@ def finish(out: Path, problem, result, plan: dict, fmt: str, n_chunks: int, t0, 
         write_parquet_atomic(result.reset_index(), table_path)
     else:
         write_csv_atomic(result.reset_index(), table_path)
-    other = out / f"sweep.{'csv' if fmt == 'parquet' else 'parquet'}"
-    if other.exists():  # of the same sweep (the plan matched), but one table is enough
-        other.unlink()
     interrupts.check()
-    _join_curves(out, n_chunks)
+    curves_path = _join_curves(out, n_chunks, fmt)
+    ours = set(recorded_files(out))
+    for name in ("sweep", "curves"):  # of the same sweep (its plan lists them), but one format is enough
+        other = out / f"{name}.{'csv' if fmt == 'parquet' else 'parquet'}"
+        if other.is_file() and other.name in ours:
+            other.unlink()
+        elif other.is_file():  # not written by this sweep: the user's, left as it is
+            log.warning("%s: not written by this sweep, left as it is (the sweep's is %s)", other,
+                        table_path.name if name == "sweep" else f"curves.{fmt}")
     interrupts.check()
-    drawn = draw_figures(out, result, figures, interrupts)
+    drawn = draw_figures(out, result, figures, interrupts, n_chunks)
     interrupts.check()
     manifest = {
         **plan,
@@ -49,7 +57,7 @@ def finish(out: Path, problem, result, plan: dict, fmt: str, n_chunks: int, t0, 
         "compiled": compiled,
         "threads": threads,
         "chunks": n_chunks,
-        "files": [table_path.name, "curves.parquet", "problem.toml", *[f.name for f in drawn]],
+        "files": [table_path.name, curves_path.name, "problem.toml", *[f.name for f in drawn]],
         "versions": versions(),
     }
     if extra is not None:  # chunks computed on Dask: what ran where, and every retry
@@ -57,21 +65,29 @@ def finish(out: Path, problem, result, plan: dict, fmt: str, n_chunks: int, t0, 
     write_text_atomic(json.dumps(manifest, indent=2), out / "manifest.json")
 
 
-def _join_curves(out: Path, n_chunks: int):
-    """``curves.parquet``: the chunks' curves one after the other, without their chunk metadata."""
+def _join_curves(out: Path, n_chunks: int, fmt: str = "parquet") -> Path:
+    """``curves.parquet`` (``curves.csv`` for ``fmt`` csv): the chunks' curves one after the
+    other, without their chunk metadata. Returns its path."""
     import pyarrow.parquet as pq
 
+    path = out / f"curves.{fmt}"
     writer = None
-    curves_tmp = tmp_path_for(out / "curves.parquet")
+    curves_tmp = tmp_path_for(path)
     for k in range(n_chunks):
         part = pq.read_table(out / "chunks" / f"curves_{k:05d}.parquet")
         meta = {key: v for key, v in (part.schema.metadata or {}).items() if key != META_KEY}
         part = part.replace_schema_metadata(meta)  # the pandas part stays; the chunk's own goes
+        if fmt == "csv":
+            part = part.to_pandas()
+            part.to_csv(curves_tmp, mode="w" if k == 0 else "a", header=k == 0, index=False)
+            continue
         if writer is None:
             writer = pq.ParquetWriter(curves_tmp, part.schema)
         writer.write_table(part)
-    writer.close()
-    os.replace(curves_tmp, out / "curves.parquet")
+    if writer is not None:
+        writer.close()
+    os.replace(curves_tmp, path)
+    return path
 
 
 def versions() -> dict:
@@ -97,7 +113,19 @@ def versions() -> dict:
     }  # fmt: skip
 
 
-def figure_job(out: Path, result: pd.DataFrame) -> dict | None:
+def _chunk_curves(out: Path, n_chunks: int, ids) -> pd.DataFrame:
+    """The curves of config ids ``ids``, read from the chunk files."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    parts = []
+    for k in range(n_chunks):
+        part = pq.read_table(out / "chunks" / f"curves_{k:05d}.parquet", filters=[("config_id", "in", ids)])
+        parts.append(part.replace_schema_metadata({}))
+    return pa.concat_tables(parts).to_pandas()
+
+
+def figure_job(out: Path, result: pd.DataFrame, n_chunks: int | None = None) -> dict | None:
     """The arrays the sweep's figures are drawn from (converged configurations only, at most
     :data:`MAX_OVERLAID` of them), or None if none converged."""
     import pyarrow.parquet as pq
@@ -108,8 +136,11 @@ def figure_job(out: Path, result: pd.DataFrame) -> dict | None:
     chosen = ok
     if len(ok) > MAX_OVERLAID:
         chosen = np.sort(np.random.default_rng(0).choice(ok, MAX_OVERLAID, replace=False))
-    curves = pq.read_table(out / "curves.parquet", filters=[("config_id", "in", list(map(int, chosen)))])
-    curves = curves.to_pandas()
+    ids = list(map(int, chosen))
+    if n_chunks is None:  # a finished sweep's joined curves
+        curves = pq.read_table(out / "curves.parquet", filters=[("config_id", "in", ids)]).to_pandas()
+    else:  # the chunks: the same numbers whatever the format of the joined file
+        curves = _chunk_curves(out, n_chunks, ids)
     notes = []
     if len(chosen) != len(ok):
         notes.append(f"{len(chosen)} of {len(ok)} shown")
@@ -129,11 +160,11 @@ def figure_job(out: Path, result: pd.DataFrame) -> dict | None:
     }  # fmt: skip
 
 
-def draw_figures(out: Path, result: pd.DataFrame, figures=None, interrupts=None):
+def draw_figures(out: Path, result: pd.DataFrame, figures=None, interrupts=None, n_chunks=None):
     """The sweep's figures: drawn by ``figures`` (a started :class:`~suspopt.figures.process.
     FigureProcess`) if given, else here. Returns their paths; none if a signal came while the
     helper drew (the caller's ``interrupts.check()`` then ends the sweep)."""
-    job = figure_job(out, result)
+    job = figure_job(out, result, n_chunks)
     if job is None:
         return []
     if figures is not None:

@@ -9,21 +9,30 @@ client writes them exactly as the local executor (:mod:`suspopt.studies.sweep.lo
 
 Files in ``out``: ``sweep.parquet`` (or ``.csv``): one row per configuration with ``config_id``,
 the offsets, the design factors, the performance, ``converged`` and ``error`` (``phase`` for
-thesis512); ``curves.parquet``: rack force, slip and wheel travel over ay for every configuration,
-long format, with ``converged`` per point; ``manifest.json``; ``problem.toml`` (the problem swept,
-for ``suspopt analyze``); ``plan.json`` and ``chunks/`` (the resumable state); figures.
+thesis512); ``curves.parquet`` (``curves.csv`` with the CSV table): rack force, slip and wheel
+travel over ay for every configuration, long format, with ``converged`` per point;
+``manifest.json``; ``problem.toml`` (the problem swept, for ``suspopt analyze``); ``plan.json``
+and ``chunks/`` (the resumable state); figures.
 
 One directory, one sweep
-    A sweep that starts afresh (no ``resume``, or nothing to resume) in a directory that held a
-    sweep (a plan or a manifest is there) first removes that sweep's outputs: the files named
-    above, the earlier manifest's files and the ``analysis/`` folder of ``suspopt analyze`` if it
-    holds a report; other files stay, and so does the problem file being swept if it is the
-    earlier ``problem.toml``. ``manifest.json`` is written last, so a directory with a manifest
-    holds a finished sweep, and one with only ``plan.json`` and chunks an unfinished one whose
-    table does not exist yet.
+    ``plan.json``, written before the first chunk, lists every file the sweep writes (its
+    ``writes``); the manifest lists the finished outputs. A sweep that starts afresh (no
+    ``resume``, or nothing to resume) in a directory that held a sweep removes exactly the files
+    that the earlier plan and manifest list (and their ``.tmp`` copies): no folder, no file a sweep
+    did not write, and not the problem file being swept if it is the earlier ``problem.toml``.
+    An ``analysis/`` folder of ``suspopt analyze`` stays as it is, with a warning that it belongs to
+    the earlier sweep. ``manifest.json`` is written last, so a directory with a manifest holds a
+    finished sweep, and one with only ``plan.json`` and chunks an unfinished one whose table does
+    not exist yet.
+
+Settings a design does not use
+    ``levels`` (factorial only), ``samples`` and ``seed`` (lhs and sobol only) given a value other
+    than their default for another design are refused; the plan and the manifest record None for
+    a setting the design did not use.
 
 Resuming
-    The plan (``plan.json``) records the design, the problem's fingerprint, the chunk size,
+    The plan (``plan.json``) records the design, the problem's fingerprint (hardpoints, model
+    settings and the contents of every input file such as a ``.tir``), the chunk size,
     :data:`~suspopt.version.MODEL_VERSION` and the package version; a resume with any of them
     different is refused. Each chunk file carries the hash of its plan and its chunk number in its
     Parquet metadata. A chunk is reused only if both its files read, carry this plan and number,
@@ -57,7 +66,7 @@ from suspopt.studies.designs import factor_names, make_design
 from suspopt.studies.sweep.interrupts import DeferredInterrupts
 from suspopt.studies.sweep.local import run_local
 from suspopt.studies.sweep.outputs import finish
-from suspopt.studies.sweep.store import ChunkStore, plan_hash, prepare_dir, sweep_plan
+from suspopt.studies.sweep.store import DESIGN_SETTINGS, ChunkStore, plan_hash, prepare_dir, sweep_plan
 
 __all__ = ["CHUNK_SIZE", "DeferredInterrupts", "SweepInterrupted", "factors_for", "sweep"]
 
@@ -70,6 +79,24 @@ def factors_for(problem, factors) -> tuple:
     names = factor_names(factors, default_factors(problem.suspension))
     check_offsets_fit(names, problem.suspension, "factors")
     return names
+
+
+# the defaults of the settings only some designs use, and what each one does
+OPTIONAL_SETTINGS = {"levels": (3, "the levels per factor of a factorial design"),
+                     "samples": (512, "the number of configurations of lhs and sobol"),
+                     "seed": (0, "the random seed of lhs and sobol")}  # fmt: skip
+
+
+def _check_used(design: str, values: dict):
+    """Refuse a setting given a value other than its default that ``design`` does not use: an
+    input is either used or refused (the plan records None for it)."""
+    for name, (default, what) in OPTIONAL_SETTINGS.items():
+        if name not in DESIGN_SETTINGS.get(design, ()) and values[name] != default:
+            fixed = " (its 512 configurations are fixed)" if design == "thesis512" else ""
+            raise ProblemError(
+                f"{name}: the {design} design does not use it{fixed}; it sets {what}: leave it out "
+                "or choose such a design"
+            )
 
 
 def _check_settings(convention, fmt, chunk_size, workers):
@@ -139,6 +166,7 @@ def sweep(
     _check_settings(convention, fmt, chunk_size, workers)
     factors = factors_for(problem, factors)
     table = make_design(design, factors, range_mm=range_mm, levels=levels, samples=samples, seed=seed)
+    _check_used(design, {"levels": levels, "samples": samples, "seed": seed})
     table.index = pd.RangeIndex(len(table), name="config_id")
     plan = sweep_plan(problem, table, design=design, levels=levels, samples=samples, range_mm=range_mm,
                       seed=seed, convention=convention, chunk_size=chunk_size)  # fmt: skip
@@ -153,7 +181,8 @@ def sweep(
         chunk_dir = None
         if out is not None:
             source = Path(problem.source) if not problem.source.startswith("<") else None
-            chunk_dir = prepare_dir(out, plan, resume=resume, keep=source)
+            n_chunks = (len(table) + chunk_size - 1) // chunk_size
+            chunk_dir = prepare_dir(out, plan, resume=resume, keep=source, fmt=fmt, n_chunks=n_chunks)
         interrupts.check()
         store = ChunkStore(problem, table, chunk_dir, chunk_size, plan_hash(plan))
         settings = dict(progress=progress, design=design, interrupts=interrupts, compiled=compiled,

@@ -11,7 +11,6 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -27,19 +26,48 @@ from suspopt.studies.sweep.chunks import CURVE_KEEP
 
 log = logging.getLogger("suspopt")
 META_KEY = b"suspopt"  # Parquet schema metadata of a chunk file: its plan and number
-OUTPUTS = (
-    "manifest.json",
-    "sweep.parquet",
-    "sweep.csv",
-    "curves.parquet",
-    "problem.toml",
-    *SWEEP_FIGURE_FILES,
-)
+SWEEP_OUTPUTS = ("problem.toml", *SWEEP_FIGURE_FILES)  # besides the table and the curves
+RECORD_KEY = "writes"  # the plan's list of every file the sweep writes (what a fresh sweep may remove)
+
+
+def chunk_names(n_chunks: int) -> list[str]:
+    """The chunk files of a sweep of ``n_chunks`` chunks, relative to its directory."""
+    return [f"chunks/{kind}_{k:05d}.parquet" for k in range(n_chunks) for kind in ("curves", "rows")]
+
+
+def written_files(n_chunks: int, fmt: str) -> list[str]:
+    """Every file a sweep of ``n_chunks`` chunks writes with table format ``fmt``, relative to its
+    directory (each may also exist for a moment as ``NAME.tmp``, see :func:`tmp_path_for`)."""
+    return ["plan.json", *chunk_names(n_chunks), f"sweep.{fmt}", f"curves.{fmt}", *SWEEP_OUTPUTS,
+            "manifest.json"]  # fmt: skip
+
+
+def input_files(problem) -> list:
+    """The files besides the problem file that a problem's numbers were read from (a tyre's .tir)."""
+    tyre_file = getattr(problem.tyre, "file", None)
+    return [tyre_file] if tyre_file is not None else []
+
+
+def _content_hash(tyre_file) -> str:
+    """A hash of everything read from a tyre property file: its values, not its path."""
+    parts = (tyre_file.fittyp, tyre_file.tyreside, sorted(tyre_file.coefficients.items()),
+             sorted((k, sorted(v.items())) for k, v in tyre_file.sections.items()),
+             sorted(tyre_file.tables.items()))  # fmt: skip
+    return hashlib.sha256(repr(parts).encode()).hexdigest()
+
+
+def input_record(problem) -> list[dict]:
+    """The input files of the problem with the hash of what was read from each (for the plan)."""
+    return [{"path": str(f.source), "content_sha256": _content_hash(f)} for f in input_files(problem)]
 
 
 def problem_fingerprint(problem) -> str:
-    """A short hash of what the sweep's numbers depend on: the hardpoints and the model's settings."""
+    """A short hash of what the sweep's numbers depend on: the hardpoints, the model's settings and
+    the contents of every input file (a .tir file's path alone says nothing of its coefficients)."""
     parts = (sorted(problem.hardpoints_mm.items()), problem.model_key())
+    contents = [_content_hash(f) for f in input_files(problem)]
+    if contents:  # without input files the fingerprint stays what it was
+        parts = (*parts, contents)
     return hashlib.sha256(repr(parts).encode()).hexdigest()[:16]
 
 
@@ -47,19 +75,33 @@ def plan_hash(plan: dict) -> str:
     return hashlib.sha256(json.dumps(plan, sort_keys=True).encode()).hexdigest()[:16]
 
 
+# the settings of make_design each design uses (range_mm and factors: all of them)
+DESIGN_SETTINGS = {"thesis512": (), "factorial": ("levels",), "lhs": ("samples", "seed"),
+                   "sobol": ("samples", "seed")}  # fmt: skip
+
+
 def sweep_plan(problem, table: pd.DataFrame, *, design, levels, samples, range_mm, seed, convention,
                chunk_size) -> dict:  # fmt: skip
-    """What ``plan.json`` records: a resume with any of it different is refused."""
+    """What ``plan.json`` records: a resume with any of it different is refused. A setting the
+    design does not use is recorded as None (what was used, not what was asked)."""
     from suspopt._version import __version__
 
-    return {
+    used = DESIGN_SETTINGS.get(design, ())
+    plan = {
         "problem": problem.name, "problem_source": problem.source,
         "problem_fingerprint": problem_fingerprint(problem), "design": design,
-        "factors": [c for c in table.columns if c != "phase"], "levels": levels,
-        "samples": samples, "range_mm": float(range_mm) if range_mm is not None else 10.0,
-        "seed": seed, "convention": convention, "chunk_size": chunk_size, "rows": len(table),
+        "factors": [c for c in table.columns if c != "phase"],
+        "levels": levels if "levels" in used else None,
+        "samples": samples if "samples" in used else None,
+        "range_mm": float(range_mm) if range_mm is not None else 10.0,
+        "seed": seed if "seed" in used else None,
+        "convention": convention, "chunk_size": chunk_size, "rows": len(table),
         "model_version": MODEL_VERSION, "suspopt_version": __version__,
     }  # fmt: skip
+    inputs = input_record(problem)
+    if inputs:
+        plan["input_files"] = inputs
+    return plan
 
 
 def read_plan(plan_path: Path) -> dict:
@@ -80,43 +122,85 @@ def read_plan(plan_path: Path) -> dict:
     return old
 
 
-def clear_outputs(out: Path, keep: Path | None = None):
-    """Remove the outputs of an earlier sweep in ``out``: only names a sweep writes, only if one
-    did (a plan or a manifest is there), and never ``keep`` (the problem file being swept)."""
-    if not ((out / "plan.json").exists() or (out / "manifest.json").exists()):
-        return
-    listed = []
+def _read_json(path: Path):
     try:
-        listed = json.loads((out / "manifest.json").read_text()).get("files", [])
-    except (OSError, ValueError, AttributeError):
-        pass
+        return json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+
+
+def _is_ours(record) -> bool:
+    """Whether a plan.json or manifest.json read back is one a sweep wrote."""
+    return isinstance(record, dict) and "model_version" in record and "design" in record
+
+
+def recorded_files(out: Path) -> list[str]:
+    """The files an earlier sweep in ``out`` recorded as its own (relative names): those its plan
+    lists, those its manifest lists, the chunk files its plan implies (plans of suspopt before
+    the list) and the plan and manifest themselves. Empty if ``out`` holds no sweep."""
+    names: list[str] = []
+    for record_name in ("plan.json", "manifest.json"):
+        record = _read_json(out / record_name)
+        if not _is_ours(record):
+            continue
+        names.append(record_name)
+        listed = record.get(RECORD_KEY)
+        if isinstance(listed, list):
+            names += listed
+        files = record.get("files")
+        if isinstance(files, list):
+            names += files
+        rows, size = record.get("rows"), record.get("chunk_size")
+        if isinstance(rows, int) and isinstance(size, int) and size > 0 and not isinstance(listed, list):
+            names += chunk_names((rows + size - 1) // size)
+    seen, inside = set(), []
+    for name in names:  # relative, inside ``out``, each once
+        if isinstance(name, str) and name and name not in seen:
+            parts = Path(name).parts
+            if not Path(name).is_absolute() and ".." not in parts:
+                seen.add(name)
+                inside.append(name)
+    return inside
+
+
+def clear_outputs(out: Path, keep: Path | None = None):
+    """Remove the files an earlier sweep in ``out`` wrote and recorded (:func:`recorded_files`),
+    and their unfinished ``.tmp`` copies; nothing else, no folder, and never ``keep`` (the problem
+    file being swept). The manifest goes first: from then on the directory no longer claims a
+    finished sweep; the plan last."""
+    names = recorded_files(out)
+    if not names:
+        return
     keep = keep.resolve() if keep is not None else None
-    removed = []
-    # the manifest first: from then on the directory no longer claims a finished sweep
-    for name in (*OUTPUTS, *[f for f in listed if isinstance(f, str) and "/" not in f and f[:1] != "."]):
+    order = sorted(names, key=lambda n: (n != "manifest.json", n == "plan.json"))
+    removed = 0
+    for name in order:
         for path in (out / name, tmp_path_for(out / name)):
             if (path.is_file() or path.is_symlink()) and path.resolve() != keep:
                 path.unlink()
-                removed.append(path.name)
-    if (out / "chunks").is_dir():
-        shutil.rmtree(out / "chunks", ignore_errors=True)
-        removed.append("chunks/")
+                removed += 1
+    log.info("%s: removed the earlier sweep's %d files", out, removed)
     report = out / "analysis"
     if (report / "report.html").exists() or (report / "report.md").exists():
-        shutil.rmtree(report, ignore_errors=True)
-        removed.append("analysis/")
-    for path in (out / "plan.json", tmp_path_for(out / "plan.json")):
-        if path.exists():
-            path.unlink()
-    log.info("%s: removed the earlier sweep's %s", out, ", ".join(removed) or "plan")
+        log.warning(
+            "%s: holds the analysis of the earlier sweep, left as it is; run `suspopt analyze %s` "
+            "again for this one", report, out
+        )
 
 
-def prepare_dir(out: Path, plan: dict, *, resume: bool, keep: Path | None) -> Path:
+def prepare_dir(out: Path, plan: dict, *, resume: bool, keep: Path | None, fmt: str = "parquet",
+                n_chunks: int | None = None) -> Path:  # fmt: skip
     """Make ``out`` hold ``plan``: check the plan resumed, or clear an earlier sweep and write it
-    afresh (never removing ``keep``). Returns the chunk directory."""
+    afresh (never removing ``keep``). The plan written lists every file this sweep writes (with
+    those of the sweep resumed, which may have had another table format). Returns the chunk
+    directory."""
     plan_path = out / "plan.json"
+    plan = {k: v for k, v in plan.items() if k != RECORD_KEY}
+    earlier: list = []
     if resume and plan_path.exists():
         old = read_plan(plan_path)
+        earlier = old.get(RECORD_KEY) if isinstance(old.get(RECORD_KEY), list) else []
+        old = {k: v for k, v in old.items() if k != RECORD_KEY}
         if old != plan:
             diff = sorted(k for k in {*plan, *old} if old.get(k) != plan.get(k))
             raise ProblemError(
@@ -127,9 +211,13 @@ def prepare_dir(out: Path, plan: dict, *, resume: bool, keep: Path | None) -> Pa
         if resume:
             log.info("%s: no plan.json, nothing to resume: starting the sweep", out)
         clear_outputs(out, keep=keep)
+    if n_chunks is None:
+        n_chunks = (plan["rows"] + plan["chunk_size"] - 1) // plan["chunk_size"]
+    writes = written_files(n_chunks, fmt)
+    writes += [name for name in earlier if isinstance(name, str) and name not in writes]
     chunk_dir = out / "chunks"
     chunk_dir.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(json.dumps(plan, indent=2), plan_path)
+    write_text_atomic(json.dumps({**plan, RECORD_KEY: writes}, indent=2), plan_path)
     return chunk_dir
 
 
