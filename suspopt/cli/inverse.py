@@ -32,6 +32,7 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
+    from suspopt.errors import DeferredInterrupts
     from suspopt.io.problem import load_problem
     from suspopt.studies.optimise.inverse import inverse, write_outputs
     from suspopt.studies.optimise.targets import load_targets
@@ -60,8 +61,9 @@ def run(args) -> int:
 
         raise ProblemError(needs_tolerances(targets))
     out = output_dir(args.out, "--out")  # every input read; the computation not yet started
-    result = inverse(problem, targets, starts=args.starts, seed=args.seed, convention=args.convention,
-                     tolerances=tol, monte_carlo=args.monte_carlo)  # fmt: skip
+    with DeferredInterrupts():  # Ctrl-C stops IPOPT at its next iteration: exit 130 (143)
+        result = inverse(problem, targets, starts=args.starts, seed=args.seed, convention=args.convention,
+                         tolerances=tol, monte_carlo=args.monte_carlo)  # fmt: skip
     write_outputs(result, problem, out)
     _print_result(result, args.starts, args.tolerances)
     print(f"wrote {out / 'inverse.json'}")

@@ -32,6 +32,15 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
+    """The sweeps with SIGINT and SIGTERM noted, never lost inside a CasADi call: the sweeps stop
+    after the solve in flight, exit 130 (143)."""
+    from suspopt.errors import DeferredInterrupts
+
+    with DeferredInterrupts():
+        return _run(args)
+
+
+def _run(args) -> int:
     from suspopt.figures.kinematics import bump_figure, roll_figure, steering_figure
     from suspopt.io.problem import load_problem
     from suspopt.model.kinematic_sweeps import (

@@ -24,6 +24,7 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
+    from suspopt.errors import DeferredInterrupts
     from suspopt.io.problem import load_problem
     from suspopt.studies.optimise.pareto import (
         MAX_POINTS,
@@ -43,8 +44,9 @@ def run(args) -> int:
     targets = load_targets(args.targets, require_targets=False) if args.targets else None
     out = output_dir(args.out, "--out")  # every input read; the computation not yet started
     try:
-        result = pareto(problem, objectives, targets, points=args.points, starts=args.starts, seed=args.seed,
-                        convention=args.convention, cloud=args.cloud)  # fmt: skip
+        with DeferredInterrupts():  # Ctrl-C stops IPOPT at its next iteration: exit 130 (143)
+            result = pareto(problem, objectives, targets, points=args.points, starts=args.starts,
+                            seed=args.seed, convention=args.convention, cloud=args.cloud)  # fmt: skip
     except ModelFailure as exc:
         print(f"FAILED: {exc}")
         return 1

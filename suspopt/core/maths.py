@@ -89,9 +89,56 @@ def to_float(x) -> float:
     return float(ca.DM(x))
 
 
-def nlpsol(name: str, nlp: dict, opts: dict):
-    """IPOPT on an NLP dict {"x", "f", "g"}."""
-    return ca.nlpsol(name, "ipopt", nlp, opts)
+class _StopCallback(ca.Callback):
+    """IPOPT's iteration callback: asks ``stop()`` at every iteration; True ends the solve with
+    ``User_Requested_Stop`` (how a signal noted meanwhile stops a solve at once)."""
+
+    def __init__(self, name: str, sizes: dict, stop):
+        ca.Callback.__init__(self)
+        self._sizes, self._stop = sizes, stop
+        self.construct(name, {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self._sizes[ca.nlpsol_out(i)], 1)
+
+    def eval(self, arg):
+        return [1 if self._stop() else 0]
+
+
+class _StoppableSolver:
+    """An IPOPT solver with its iteration callback, which must live as long as the solver."""
+
+    def __init__(self, solver, callback):
+        self._solver, self._callback = solver, callback
+
+    def __call__(self, *args, **kwargs):
+        return self._solver(*args, **kwargs)
+
+    def __getattr__(self, name):
+        return getattr(self._solver, name)
+
+
+def nlpsol(name: str, nlp: dict, opts: dict, stop=None):
+    """IPOPT on an NLP dict {"x", "f", "g", "p"}; ``stop()``, if given, is asked at every
+    iteration and ends the solve (status ``User_Requested_Stop``) when it returns True."""
+    if stop is None:
+        return ca.nlpsol(name, "ipopt", nlp, opts)
+    nx, ng, np_ = (nlp[k].numel() if k in nlp else 0 for k in ("x", "g", "p"))
+    sizes = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "p": np_, "lam_p": np_, "f": 1}
+    callback = _StopCallback(f"{name}_stop", sizes, stop)
+    return _StoppableSolver(ca.nlpsol(name, "ipopt", nlp, {**opts, "iteration_callback": callback}), callback)
 
 
 def rootfinder(name: str, residual, *, tol: float, max_iter: int):

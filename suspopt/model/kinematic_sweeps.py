@@ -53,6 +53,7 @@ from suspopt.core import maths as m
 from suspopt.core.geometry import STEERING_AXIS_FACTORS, design_factors
 from suspopt.corners.base import STATE_SIZE, ground_normal, state_pose, state_strut_length
 from suspopt.corners.hardpoints import flat_m
+from suspopt.errors import check_interrupt
 from suspopt.model.axle import ACCEPT_M, MAX_ITER, TOL_M
 from suspopt.model.engine import engine_for
 
@@ -184,6 +185,7 @@ def _branch(solve, ok, targets, y_start, max_step):
         for k in range(1, n + 1):
             tk = prev + (t - prev) * k / n
             y_new = m.to_numpy(solve(y, tk)).ravel()
+            check_interrupt()  # a signal noted during the solve (CasADi would have swallowed it)
             if not (np.all(np.isfinite(y_new)) and ok(y_new, tk)):
                 return out + [None] * (len(targets) - len(out))
             y = y_new

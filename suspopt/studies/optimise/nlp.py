@@ -18,7 +18,7 @@ import numpy as np
 from suspopt.core import maths as m
 from suspopt.core.geometry import DESIGN_FACTORS
 from suspopt.corners.hardpoints import flat_m, offset_index
-from suspopt.errors import ProblemError
+from suspopt.errors import DeferredInterrupts, ProblemError, check_interrupt, pending_signal
 from suspopt.model.engine import engine_for
 from suspopt.model.evaluate import finite_or_none
 from suspopt.model.performance import PERFORMANCE, forward_values, max_condition_values, rate_expressions
@@ -43,6 +43,11 @@ SIGMA_NIL_REL = 1e-9  # sigmas this small a part of the quantity (or its scale) 
 IPOPT_TOL = 1e-10  # IPOPT's convergence and constraint-violation tolerances (scaled problem)
 A_START_UNKNOWN = 0.8  # start of a = ay* / ay_max where the start's forward maximum is unknown
 AT_END_REL = 1e-12  # a forward maximum this close to ay_max (relative) is the end of the grid
+
+
+def interrupted() -> bool:
+    """Whether a SIGINT or SIGTERM is waiting (asked by IPOPT at every iteration)."""
+    return pending_signal() is not None
 
 
 class TargetNlp:
@@ -207,7 +212,7 @@ class TargetNlp:
     @cached_property
     def solver(self):
         """IPOPT on the NLP, built when first asked for (a Pareto front builds its own)."""
-        return m.nlpsol("inverse", self._nlp, self.opts)
+        return m.nlpsol("inverse", self._nlp, self.opts, stop=interrupted)
 
     def norm_mm(self, z) -> float:
         return float(np.linalg.norm(np.asarray(z)[: len(self.names)] * self.scale))
@@ -219,13 +224,15 @@ class TargetNlp:
         solver = self.solver
         if bands is not None:
             if self._smallest is None:
-                self._smallest = m.nlpsol("inverse_smallest", self._smallest_nlp, self.opts)
+                self._smallest = m.nlpsol("inverse_smallest", self._smallest_nlp, self.opts, stop=interrupted)
             solver = self._smallest
             lbg, ubg = np.concatenate([lbg, -bands]), np.concatenate([ubg, bands])
         args = {"x0": x0, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         if self.gate is not None:
             args["p"] = 0.0 if at_end else 1.0
-        sol = solver(**args)
+        with DeferredInterrupts():  # a signal stops IPOPT at its next iteration, then is raised
+            sol = solver(**args)
+        check_interrupt()  # also a signal noted by an outer context, which stopped IPOPT too
         stats = solver.stats()
         x = m.to_numpy(sol["x"]).ravel()
         f = m.to_float(sol["f"])
@@ -277,6 +284,7 @@ class TargetNlp:
         zs = np.atleast_2d(np.asarray(zs, dtype=float)[..., : len(self.names)])
         hp = self.hp0[None, :] + zs @ self.select.T
         rows, batch = forward_values(self.engine, hp, self.convention)
+        check_interrupt()
         out = []
         for i in range(len(zs)):
             values = {k: finite_or_none(v) for k, v in zip(QUANTITIES, rows[i], strict=True)}

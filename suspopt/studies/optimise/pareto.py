@@ -32,8 +32,8 @@ import pandas as pd
 
 from suspopt.core import maths as m
 from suspopt.corners.hardpoints import default_factors
-from suspopt.errors import ModelFailure, ProblemError, check_int
-from suspopt.studies.optimise.nlp import TargetNlp, start_designs
+from suspopt.errors import DeferredInterrupts, ModelFailure, ProblemError, check_int, check_interrupt
+from suspopt.studies.optimise.nlp import TargetNlp, interrupted, start_designs
 from suspopt.studies.optimise.targets import (
     DEFAULT_RANGE_MM,
     FEAS_TOL,
@@ -143,7 +143,8 @@ class _Front:
         # a warm start at the bounds takes tiny steps for hundreds of iterations where SR1 takes 15
         opts = {**nlp.opts, "ipopt.tol": OPT_TOL, "ipopt.limited_memory_update_type": "sr1"}
         self.solvers = [
-            m.nlpsol(f"pareto_{i}", {"x": nlp.x, "f": f[i], "g": m.vertcat(*nlp.g, f[1 - i])}, opts)
+            m.nlpsol(f"pareto_{i}", {"x": nlp.x, "f": f[i], "g": m.vertcat(*nlp.g, f[1 - i])}, opts,
+                     stop=interrupted)
             for i in (0, 1)
         ]
 
@@ -159,7 +160,9 @@ class _Front:
         lbg = np.append(lbg, -np.inf)
         ubg = np.append(ubg, eps - EPS_MARGIN if math.isfinite(eps) else np.inf)
         t = time.perf_counter()
-        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        with DeferredInterrupts():  # a signal stops IPOPT at its next iteration, then is raised
+            sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        check_interrupt()  # also a signal noted by an outer context, which stopped IPOPT too
         stats = solver.stats()
         x = m.to_numpy(sol["x"]).ravel()
         fwd = nlp.forward(x)[0]
