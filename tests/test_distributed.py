@@ -324,11 +324,12 @@ def test_a_worker_of_another_version_refuses_the_chunk(problem, monkeypatch):
 
 @pytest.mark.parametrize(
     "scheduler, message",
-    [("local:0", "local:N needs N in 1..1024"), ("local:x", "local:N needs N"), ("", "expected 'local:N'")],
+    [("local:0", "local:N needs N in 1.."), ("local:x", "local:N needs N"), ("", "expected 'local:N'")],
 )
 def test_bad_scheduler_names_the_option(tmp_path, capsys, scheduler, message):
     _needs_distributed()
-    assert main(["sweep", "--samples", "8", "--out", str(tmp_path), "--scheduler", scheduler]) == 2
+    args = ["sweep", "--design", "lhs", "--samples", "8", "--out", str(tmp_path), "--scheduler", scheduler]
+    assert main(args) == 2
     assert f"--scheduler: {message}" in capsys.readouterr().err
 
 

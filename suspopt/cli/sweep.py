@@ -78,15 +78,29 @@ def _out(args) -> Path:
     return Path(args.out or f"results/{args.design}")
 
 
+def _quiet_dask():
+    """Silence Dask's own log (its tracebacks of a lost scheduler among it): suspopt reports what
+    matters, in one line. Dask's loggers carry their own handlers, set when it is imported."""
+    import logging
+    import os
+
+    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")  # read when Dask is imported
+    try:
+        import distributed  # noqa: F401 - imported to set up its loggers, then quieted
+    except ImportError:  # the sweep says so, naming --scheduler
+        return
+    for name in [*logging.root.manager.loggerDict, "asyncio", "tornado"]:
+        if name.split(".")[0] in ("distributed", "asyncio", "tornado"):
+            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
 def _sweep(args, figures) -> int:
     from suspopt.io.problem import load_problem
     from suspopt.studies.sweep.run import DeferredInterrupts, sweep
 
     out = _out(args)
     if args.scheduler and not args.verbose:  # Dask's own log is chatty; suspopt says what matters
-        import os
-
-        os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")  # read when Dask is imported
+        _quiet_dask()
     try:
         with DeferredInterrupts():  # no signal may land inside a CasADi call
             problem = load_problem(args.problem).with_offsets(parse_offsets(args.offset))

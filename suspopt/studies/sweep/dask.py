@@ -35,6 +35,7 @@ Faults
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import logging
 import os
@@ -46,7 +47,7 @@ import uuid
 from collections import Counter, deque
 from contextlib import contextmanager
 
-from suspopt.errors import ChunkFailed, ProblemError, WorkerMismatch
+from suspopt.errors import ChunkFailed, ClusterLost, ProblemError, WorkerMismatch
 from suspopt.studies.sweep.dask_worker import FAILED_TOPIC, run_chunk, worker_info
 from suspopt.studies.sweep.progress import progress_bar
 
@@ -57,6 +58,7 @@ IN_FLIGHT_PER_THREAD = 4  # tasks submitted per worker thread at a time
 RETRIES = 2  # Dask's retries of a task that raised
 RESUBMITS = 3  # the client's own resubmissions of a chunk whose task failed for good
 MAX_LISTED_RETRIES = 1000  # the manifest lists this many retries, then only counts them
+LOCAL_PER_CPU = 4  # local:N starts at most this many worker processes per CPU
 
 
 def task_spec(problem, *, convention: str, compiled: bool, threads: int, key_prefix: str) -> dict:
@@ -111,9 +113,25 @@ def parse_local(scheduler: str) -> int | None:
     text = scheduler.partition(":")[2]
     if not text:
         return max(1, os.cpu_count() or 1)
-    if not text.isdigit() or not 1 <= int(text) <= 1024:
-        raise ProblemError(f"scheduler: local:N needs N in 1..1024 worker processes, got {scheduler!r}")
+    cap = max_local_workers()
+    if not text.isdigit() or not 1 <= int(text) <= cap:
+        raise ProblemError(
+            f"scheduler: local:N needs N in 1..{cap} worker processes ({LOCAL_PER_CPU} per CPU of this "
+            f"machine's {os.cpu_count() or 1}; more only compete for the same cores), got {scheduler!r}"
+        )
     return int(text)
+
+
+def max_local_workers() -> int:
+    """The most worker processes ``local:N`` starts: :data:`LOCAL_PER_CPU` per CPU."""
+    return LOCAL_PER_CPU * max(1, os.cpu_count() or 1)
+
+
+def _lost_connection() -> tuple:
+    """What the client's calls raise once the scheduler is gone (not an error of a chunk)."""
+    from distributed.comm.core import CommClosedError
+
+    return (CommClosedError, TimeoutError, asyncio.CancelledError)
 
 
 def _probe(address: str, timeout: float):
@@ -164,7 +182,7 @@ def _probe(address: str, timeout: float):
 
 
 @contextmanager
-def connect(scheduler, connect_timeout: float = CONNECT_TIMEOUT_S):
+def connect(scheduler, connect_timeout: float = CONNECT_TIMEOUT_S, interrupts=None):
     """A client for ``scheduler`` and a label for the manifest; closes what it opened.
 
     ``"local:N"`` starts a LocalCluster of N single-threaded worker processes (closed after);
@@ -184,12 +202,13 @@ def connect(scheduler, connect_timeout: float = CONNECT_TIMEOUT_S):
     n_local = parse_local(scheduler)
     cluster = None
     try:
-        if n_local is not None:
-            cluster = distributed.LocalCluster(
-                n_workers=n_local, threads_per_worker=1, processes=True, dashboard_address=":0",
-                silence_logs=logging.ERROR,
-            )  # fmt: skip
-            client = distributed.Client(cluster, set_as_default=False)
+        if n_local is not None:  # a signal while the workers start stops at once (they are closed)
+            with interrupts.acting() if interrupts is not None else contextlib.nullcontext():
+                cluster = distributed.LocalCluster(
+                    n_workers=n_local, threads_per_worker=1, processes=True, dashboard_address=":0",
+                    silence_logs=logging.ERROR,
+                )  # fmt: skip
+                client = distributed.Client(cluster, set_as_default=False)
         else:
             try:
                 _probe(scheduler, connect_timeout)
@@ -414,7 +433,11 @@ class ClusterRun:
                 if passes:  # the check that every chunk came back found some that did not
                     for k in todo:
                         self._record(k, "?", "never came back, computed again")
-                self._pass(todo, inflight, ac, bar, interrupts)
+                try:
+                    self._pass(todo, inflight, ac, bar, interrupts)
+                except _lost_connection() as exc:
+                    text = str(exc).splitlines()[0][:120] if str(exc) else ""
+                    raise self._lost(f"{type(exc).__name__}{': ' + text if text else ''}") from None
             missing = [k for k, p in enumerate(self.parts) if p is None]
             if missing:
                 raise ChunkFailed(
@@ -422,7 +445,8 @@ class ClusterRun:
                 )
         finally:
             if inflight:
-                client.cancel(list(inflight))
+                with contextlib.suppress(Exception):  # the scheduler may be gone
+                    client.cancel(list(inflight))
             for topic in ("all", FAILED_TOPIC):
                 try:
                     client.unsubscribe_topic(topic)
@@ -447,7 +471,10 @@ class ClusterRun:
                 raise
             now = time.monotonic()
             if now >= next_look:
-                nthreads = self.client.nthreads()
+                try:
+                    nthreads = self.client.nthreads()
+                except OSError as exc:  # no answer from the scheduler: it is gone
+                    raise self._lost(f"{type(exc).__name__}: {str(exc).splitlines()[0][:120]}") from None
                 threads = sum(nthreads.values())
                 self.workers_seen = max(self.workers_seen, len(nthreads))
                 window = max(1, IN_FLIGHT_PER_THREAD * threads)
@@ -456,10 +483,7 @@ class ClusterRun:
                 elif no_workers_since is None:
                     no_workers_since = now
                 elif now - no_workers_since > WORKER_WAIT_S:
-                    raise ProblemError(
-                        f"scheduler: {self.label} has had no workers for {WORKER_WAIT_S:g} s; the "
-                        "finished chunks are kept (rerun with --resume)"
-                    )
+                    raise self._lost(f"it has had no workers for {WORKER_WAIT_S:g} s")
                 next_look = now + 1.0
             while todo and len(inflight) < window:
                 k = todo.popleft()
@@ -496,15 +520,19 @@ class ClusterRun:
                     self._again(k, "result lost before it was fetched (its worker died)")
                     todo.appendleft(k)
                 else:  # cancelled: the scheduler forgot it (it restarted, or the connection broke)
-                    raise ProblemError(
-                        f"scheduler: lost the tasks at {self.label} (the scheduler went away?); the "
-                        "finished chunks are kept (rerun with --resume)"
-                    )
+                    raise self._lost("the scheduler went away or forgot the tasks")
             bar.set_postfix_str(
                 f"chunks {self.done}/{len(self.parts)}, in flight {len(inflight)}, retried {self.n_retries}, "
                 f"workers {len(self.per_worker)}",
                 refresh=False,
             )
+
+    def _lost(self, reason: str) -> ClusterLost:
+        """The error of a cluster that went away mid-sweep (a failed run, not bad input)."""
+        return ClusterLost(
+            f"the Dask cluster at {self.label} was lost during the sweep ({reason}); {self.done} of "
+            f"{len(self.parts)} chunks are finished and kept: rerun with --resume"
+        )
 
     def _accept_future(self, k: int, future, result) -> int:
         t = time.perf_counter()
@@ -552,10 +580,9 @@ class ClusterRun:
 def connect_checked(stack: contextlib.ExitStack, scheduler, interrupts):
     """A Dask client (closed with ``stack``), its label, the workers' info and the time it took."""
     t = time.perf_counter()
-    client, label = stack.enter_context(connect(scheduler))
-    interrupts.check()
-    infos = check_workers(client, label)
-    interrupts.check()
+    client, label = stack.enter_context(connect(scheduler, interrupts=interrupts))
+    with interrupts.acting():  # waiting for the workers: a signal acts at once
+        infos = check_workers(client, label)
     return client, label, infos, time.perf_counter() - t
 
 
