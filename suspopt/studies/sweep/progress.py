@@ -1,4 +1,7 @@
-"""The progress bar of a sweep: tqdm on a terminal when asked for, else a bar nobody sees."""
+"""The progress bar of a sweep: tqdm when asked for and stderr is a terminal, else a bar nobody sees.
+
+The CLI asks for it unless ``--quiet``; a terminal that reports a width of 0 gets 80 columns.
+"""
 
 from __future__ import annotations
 
@@ -22,9 +25,15 @@ def progress_bar(show: bool, total: int, parts: list, design: str):
     """A bar over ``total`` configurations that starts at the rows of the ``parts`` already done."""
     if not (show and sys.stderr.isatty()):
         return _NoBar()
+    import os
+
     from tqdm import tqdm
 
+    try:  # a terminal that reports no width (some containers' ttys) would get a bar of 0 columns
+        columns = os.get_terminal_size(sys.stderr.fileno()).columns
+    except OSError:
+        columns = 0
     return tqdm(
         total=total, initial=sum(len(p) for p in parts if p is not None), unit="config",
-        file=sys.stderr, desc=f"sweep {design}",
+        file=sys.stderr, desc=f"sweep {design}", ncols=None if columns else 80,
     )  # fmt: skip
