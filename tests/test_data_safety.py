@@ -218,3 +218,24 @@ def test_an_absolute_tyre_path_that_does_not_exist_is_an_error(tmp_path):
     text = text.replace(f'file = "{missing}"', 'file = "MagicFormula61_Paramerters.tir"')
     (where / "car.toml").write_text(text)
     assert load_problem(where / "car.toml").tyre_file.source.name == "MagicFormula61_Paramerters.tir"
+
+
+def test_a_worker_that_reads_another_tyre_file_is_refused(tmp_path):
+    import suspopt.studies.sweep.dask as dist
+    from suspopt.errors import WorkerMismatch
+    from suspopt.studies.designs import make_design
+    from suspopt.studies.sweep.run import factors_for
+
+    problem = load_problem(_mf61_problem(tmp_path) / "car.toml")
+    spec = dist.task_spec(problem, convention="iso", compiled=False, threads=1, key_prefix="t-")
+    assert spec["inputs"][0]["path"].endswith("my.tir")
+    offsets = make_design("lhs", factors_for(problem, None), samples=2, seed=0)
+    offsets.index.name = "config_id"
+    assert len(dist.run_chunk(spec, 0, offsets)["rows"]) == 2  # the same file: computed
+    # the worker's file at that path holds another tyre (as on another machine)
+    tir = tmp_path / "problem" / "my.tir"
+    line = "PDY1                      \t = 1.0184"
+    tir.write_text(tir.read_text().replace(line, line.replace("1.0184", "0.9")))
+    other = dict(spec, problem=spec["problem"] + "\n")  # a new text: parsed again, as a new worker would
+    with pytest.raises(WorkerMismatch, match="reads other contents from .*my.tir than the client"):
+        dist.run_chunk(other, 0, offsets)

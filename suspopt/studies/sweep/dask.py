@@ -64,11 +64,12 @@ LOCAL_PER_CPU = 4  # local:N starts at most this many worker processes per CPU
 def task_spec(problem, *, convention: str, compiled: bool, threads: int, key_prefix: str) -> dict:
     """What travels with every task of :func:`run_chunk`: the problem, the settings, the versions."""
     from suspopt._version import MODEL_VERSION, __version__
+    from suspopt.studies.sweep.store import input_record
 
     return {
         "problem": problem_payload(problem), "convention": convention, "compiled": compiled,
         "threads": threads, "key_prefix": key_prefix, "suspopt_version": __version__,
-        "model_version": MODEL_VERSION,
+        "model_version": MODEL_VERSION, "inputs": input_record(problem),
     }  # fmt: skip
 
 

@@ -62,6 +62,21 @@ def worker_info() -> dict:
     }  # fmt: skip
 
 
+def _check_inputs(problem, wanted, address: str):
+    """The input files this worker read (a .tir, by its path in the problem's TOML text) must hold
+    what the client read: another file at the same path on another machine is refused."""
+    if not wanted:
+        return
+    from suspopt.studies.sweep.store import input_record
+
+    if input_record(problem) != wanted:
+        paths = ", ".join(str(w.get("path")) for w in wanted)
+        raise WorkerMismatch(
+            f"worker {address} reads other contents from {paths} than the client: give every worker "
+            "the same input files"
+        )
+
+
 def run_chunk(spec: dict, k: int, offsets):
     """Evaluate chunk ``k`` (its ``offsets`` table, indexed by config id) on this worker."""
     from suspopt._version import MODEL_VERSION, __version__
@@ -80,6 +95,7 @@ def run_chunk(spec: dict, k: int, offsets):
         with _WORKER_LOCK:
             t = time.perf_counter()
             problem = problem_from_payload(spec["problem"])
+            _check_inputs(problem, spec.get("inputs"), address)
             engine = engine_for(problem, compiled=spec["compiled"])
             setup = time.perf_counter() - t
             engine.threads = spec["threads"]  # every task sets its own: not restored
