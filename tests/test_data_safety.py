@@ -239,3 +239,15 @@ def test_a_worker_that_reads_another_tyre_file_is_refused(tmp_path):
     other = dict(spec, problem=spec["problem"] + "\n")  # a new text: parsed again, as a new worker would
     with pytest.raises(WorkerMismatch, match="reads other contents from .*my.tir than the client"):
         dist.run_chunk(other, 0, offsets)
+
+
+def test_a_file_of_the_users_where_the_sweep_would_write_is_refused(tmp_path, problem, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "problem.toml").write_text("# my own notes, not a sweep's\n")  # no plan, no manifest
+    with pytest.raises(ProblemError, match=r"holds problem.toml, which no sweep recorded writing there"):
+        sweep(problem, out=out, **SMALL)
+    assert sorted(p.name for p in out.iterdir()) == ["problem.toml"]
+    assert (out / "problem.toml").read_text() == "# my own notes, not a sweep's\n"
+    assert main(["sweep", "--design", "lhs", "--samples", "8", "--out", str(out), "--quiet"]) == 2
+    assert "move them or choose another --out" in capsys.readouterr().err

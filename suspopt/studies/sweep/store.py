@@ -136,23 +136,23 @@ def _is_ours(record) -> bool:
 
 def recorded_files(out: Path) -> list[str]:
     """The files an earlier sweep in ``out`` recorded as its own (relative names): those its plan
-    lists, those its manifest lists, the chunk files its plan implies (plans of suspopt before
-    the list) and the plan and manifest themselves. Empty if ``out`` holds no sweep."""
+    lists, those its manifest lists, the files a plan of suspopt before the list implies, and
+    the plan and manifest themselves. Empty if ``out`` holds no sweep."""
     names: list[str] = []
-    for record_name in ("plan.json", "manifest.json"):
-        record = _read_json(out / record_name)
-        if not _is_ours(record):
-            continue
+    records = {name: _read_json(out / name) for name in ("plan.json", "manifest.json")}
+    records = {name: r for name, r in records.items() if _is_ours(r)}
+    listed_any = any(isinstance(r.get(RECORD_KEY), list) for r in records.values())
+    for record_name, record in records.items():
         names.append(record_name)
-        listed = record.get(RECORD_KEY)
-        if isinstance(listed, list):
-            names += listed
-        files = record.get("files")
-        if isinstance(files, list):
-            names += files
+        if isinstance(record.get(RECORD_KEY), list):
+            names += record[RECORD_KEY]
+        if isinstance(record.get("files"), list):
+            names += record["files"]
         rows, size = record.get("rows"), record.get("chunk_size")
-        if isinstance(rows, int) and isinstance(size, int) and size > 0 and not isinstance(listed, list):
-            names += chunk_names((rows + size - 1) // size)
+        if not listed_any and isinstance(rows, int) and isinstance(size, int) and size > 0:
+            # a sweep of suspopt before the list: the names its sweeps wrote, in either format
+            n = (rows + size - 1) // size
+            names += [*written_files(n, "parquet"), *written_files(n, "csv")]
     seen, inside = set(), []
     for name in names:  # relative, inside ``out``, each once
         if isinstance(name, str) and name and name not in seen:
@@ -191,11 +191,27 @@ def clear_outputs(out: Path, keep: Path | None = None):
 def prepare_dir(out: Path, plan: dict, *, resume: bool, keep: Path | None, fmt: str = "parquet",
                 n_chunks: int | None = None) -> Path:  # fmt: skip
     """Make ``out`` hold ``plan``: check the plan resumed, or clear an earlier sweep and write it
-    afresh (never removing ``keep``). The plan written lists every file this sweep writes (with
-    those of the sweep resumed, which may have had another table format). Returns the chunk
-    directory."""
+    afresh (never removing ``keep``). In a directory that holds no sweep, a file where this sweep
+    would write (the user's own) is refused, not overwritten. The plan written lists every file this
+    sweep writes (with those of the sweep resumed, which may have had another table format).
+    Returns the chunk directory."""
     plan_path = out / "plan.json"
     plan = {k: v for k, v in plan.items() if k != RECORD_KEY}
+    if n_chunks is None:
+        n_chunks = (plan["rows"] + plan["chunk_size"] - 1) // plan["chunk_size"]
+    writes = written_files(n_chunks, fmt)
+    ours = set(recorded_files(out))
+    # in a directory that holds no sweep (no plan, no manifest, not even a damaged one) a file
+    # where the sweep would write is the user's; the chunks live in the sweep's own folder
+    swept = (out / "plan.json").exists() or (out / "manifest.json").exists()
+    outputs = [n for n in writes if not swept and not n.startswith("chunks/")]
+    clash = [n for n in outputs if n not in ours and ((out / n).exists() or (out / n).is_symlink())]
+    if clash:  # a file of the user's where the sweep would write: never overwritten
+        shown = ", ".join(clash[:3]) + (f" and {len(clash) - 3} more" if len(clash) > 3 else "")
+        raise ProblemError(
+            f"{out}: holds {shown}, which no sweep recorded writing there and this sweep would "
+            "overwrite; move them or choose another --out"
+        )
     earlier: list = []
     if resume and plan_path.exists():
         old = read_plan(plan_path)
@@ -211,9 +227,6 @@ def prepare_dir(out: Path, plan: dict, *, resume: bool, keep: Path | None, fmt: 
         if resume:
             log.info("%s: no plan.json, nothing to resume: starting the sweep", out)
         clear_outputs(out, keep=keep)
-    if n_chunks is None:
-        n_chunks = (plan["rows"] + plan["chunk_size"] - 1) // plan["chunk_size"]
-    writes = written_files(n_chunks, fmt)
     writes += [name for name in earlier if isinstance(name, str) and name not in writes]
     chunk_dir = out / "chunks"
     chunk_dir.mkdir(parents=True, exist_ok=True)
