@@ -156,6 +156,7 @@ class SweepSolvers:
 
     def values(self, hp, y, rack, phi=0.0) -> dict:
         column = m.to_numpy(self.state(hp, y, rack, phi)).ravel()
+        check_interrupt()  # as after every solve: a signal noted meanwhile is acted on at once
         out, i = {}, 0
         for k in STATE:
             size = _SIZES.get(k, 3)
