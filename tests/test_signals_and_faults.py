@@ -119,11 +119,14 @@ def test_sigterm_while_the_local_cluster_starts_is_exit_143(tmp_path):
     pytest.importorskip("distributed")
     args = ["sweep", "--design", "lhs", "--samples", "64", "--scheduler", "local:2", "--out",
             str(tmp_path / "r"), "--quiet"]  # fmt: skip
-    rc, err, took = _run_and_signal(tmp_path, ("distributed", "LocalCluster"), args, signal.SIGTERM,
-                                    limit_s=90)  # fmt: skip
-    assert rc == 143, err
-    assert "Traceback" not in err, err
-    assert not (tmp_path / "r" / "manifest.json").exists()
+    for delay in (0.0, 0.5, 1.0):  # before: it waited for every worker; at 0.5 s Dask's exit hook
+        # also printed a traceback over the half-started cluster
+        rc, err, took = _run_and_signal(tmp_path, ("distributed", "LocalCluster"), args, signal.SIGTERM,
+                                        after_probe_s=delay, limit_s=90)  # fmt: skip
+        assert rc == 143, err
+        assert "Traceback" not in err, err
+        assert took < 30
+        assert not (tmp_path / "r" / "manifest.json").exists()
 
 
 # ----------------------------------------------------------------------------------------------

@@ -183,6 +183,23 @@ def _probe(address: str, timeout: float):
 
 
 @contextmanager
+def _closed_if_cut_short(distributed):
+    """Close a LocalCluster whose start a signal cut short (no reference to it came back), here
+    rather than in Dask's exit hook, which fails on its half-started workers with a traceback."""
+    from distributed.deploy.spec import SpecCluster
+
+    before = set(SpecCluster._instances)
+    try:
+        yield
+    except BaseException:
+        for cluster in set(SpecCluster._instances) - before:
+            with contextlib.suppress(Exception):
+                cluster.close(timeout=10)
+            SpecCluster._instances.discard(cluster)
+        raise
+
+
+@contextmanager
 def connect(scheduler, connect_timeout: float = CONNECT_TIMEOUT_S, interrupts=None):
     """A client for ``scheduler`` and a label for the manifest; closes what it opened.
 
@@ -204,7 +221,8 @@ def connect(scheduler, connect_timeout: float = CONNECT_TIMEOUT_S, interrupts=No
     cluster = None
     try:
         if n_local is not None:  # a signal while the workers start stops at once (they are closed)
-            with interrupts.acting() if interrupts is not None else contextlib.nullcontext():
+            with interrupts.acting() if interrupts is not None else contextlib.nullcontext(), \
+                    _closed_if_cut_short(distributed):  # fmt: skip
                 cluster = distributed.LocalCluster(
                     n_workers=n_local, threads_per_worker=1, processes=True, dashboard_address=":0",
                     silence_logs=logging.ERROR,
