@@ -273,4 +273,4 @@ def test_tyre_command_bad_file(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "bad.tir: line 14: FITTYP = 52" in err
     assert main(["tyre", str(tmp_path / "absent.tir"), "--out", str(tmp_path)]) == 2
-    assert "absent.tir: cannot be read" in capsys.readouterr().err
+    assert "absent.tir: no such file" in capsys.readouterr().err

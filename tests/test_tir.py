@@ -200,15 +200,18 @@ def test_explicit_pressure_unit_and_imperial_units(tmp_path):
         "FNOMIN": 1 / lbf,
         "INFLPRES": 1 / psi,
         "NOMPRES": 1 / psi,
+        "PRESMIN": 1 / psi,  # the ranges too: 10000 psi would be no tyre (tir.PLAUSIBLE)
+        "PRESMAX": 1 / psi,
+        "FZMIN": 1 / lbf,
+        "FZMAX": 1 / lbf,
     }
     text = _converted(BOOK, factors, {"LENGTH": "inch", "FORCE": "lbf", "PRESSURE": "psi"})
     other, si = read_tir(_write(tmp_path, text, "imperial.tir")), read_tir(BOOK)
     for key in factors:
         assert other[key] == pytest.approx(si[key], rel=1e-14), key
     np.testing.assert_allclose(_model_grid(other), _model_grid(si), rtol=1e-12)
-    bar = read_tir(
-        _write(tmp_path, _converted(BOOK, {"INFLPRES": 1e-5, "NOMPRES": 1e-5}, {"PRESSURE": "bar"}))
-    )
+    in_bar = dict.fromkeys(("INFLPRES", "NOMPRES", "PRESMIN", "PRESMAX"), 1e-5)
+    bar = read_tir(_write(tmp_path, _converted(BOOK, in_bar, {"PRESSURE": "bar"})))
     assert bar["INFLPRES"] == pytest.approx(220000.0, rel=1e-14)
 
 

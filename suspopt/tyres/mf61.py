@@ -142,18 +142,31 @@ class MF61(TyreModel):
         )
 
 
-def tyre_path(name: str, source: str) -> Path:
-    """A tyre file named in a problem file: beside it, else among the tyres shipped with suspopt."""
+def tyre_path(name: str, source: str, key: str | None = "tyre.file") -> Path:
+    """A tyre file named in a problem file (or on the command line): beside it, else, for a
+    relative name, the shipped tyre of its file name (``tyres/PacejkaBook_Defaults.tir``,
+    ``PacejkaBook_Defaults.tir`` or ``PacejkaBook_Defaults``). An absolute path is that file or
+    none: it never falls back to a shipped tyre of the same name. ``key`` names the setting in
+    messages (None: the name alone)."""
     from importlib import resources
 
     here = Path(source).parent if not source.startswith("<") else Path(".")
     path = Path(name) if Path(name).is_absolute() else here / name
     if path.exists():
         return path
-    shipped = resources.files("suspopt").joinpath("data", "tyres", Path(name).name)
-    if shipped.is_file():
-        return Path(str(shipped))
-    raise ProblemError(f"tyre.file: {name}: no such file (looked in {here} and among suspopt's tyres)")
+    prefix = f"{key}: " if key else ""
+    if not Path(name).is_absolute():
+        tyres = resources.files("suspopt").joinpath("data", "tyres")
+        base = Path(name).name
+        for candidate in (base, f"{base}.tir"):
+            shipped = tyres.joinpath(candidate)
+            if shipped.is_file():
+                return Path(str(shipped))
+        known = sorted(Path(str(f)).name for f in tyres.iterdir() if str(f).endswith(".tir"))
+        raise ProblemError(
+            f"{prefix}{name}: no such file (looked in {here} and among suspopt's tyres: {', '.join(known)})"
+        )
+    raise ProblemError(f"{prefix}{name}: no such file")
 
 
 def _ops(xp):
@@ -272,12 +285,39 @@ def aligning_moment(tyre: TyreFile, fz, alpha, gamma, pressure=None, *, xp=np):
     return steady_state(tyre, fz, alpha, gamma, pressure, xp=xp).mz
 
 
+# Bounds of a sensible curve: no road or race tyre has a friction coefficient above this, and the
+# aligning moment is a trail of at most the radius times the force.
+MAX_FRICTION = 5.0
+
+
+def implausible_curves(df, tyre: TyreFile) -> str | None:
+    """Why the table of :func:`curve_table` cannot be a tyre's (a text naming the first bad point),
+    or None: a non-finite force or moment, |Fy| above MAX_FRICTION x Fz, |Mz| above
+    MAX_FRICTION x Fz x UNLOADED_RADIUS."""
+    fz, fy, mz = (df[c].to_numpy() for c in ("fz_N", "fy_N", "mz_Nm"))
+    with np.errstate(invalid="ignore"):
+        bad = ~(np.isfinite(fy) & np.isfinite(mz))
+        bad |= np.abs(fy) > MAX_FRICTION * fz
+        bad |= np.abs(mz) > MAX_FRICTION * fz * tyre.unloaded_radius_m
+    if not bad.any():
+        return None
+    i = int(np.flatnonzero(bad)[0])
+    row = df.iloc[i]
+    return (
+        f"{int(bad.sum())} of {len(df)} points give no plausible force, the first at Fz = {row.fz_N:g} N, "
+        f"slip {row.slip_deg:g} deg, camber {row.camber_deg:g} deg: Fy = {row.fy_N:.4g} N, "
+        f"Mz = {row.mz_Nm:.4g} N·m (a friction above {MAX_FRICTION:g} or a non-finite value: check the "
+        f"file's coefficients)"
+    )
+
+
 def curve_table(tyre: TyreFile, fz_n, slip_deg, camber_deg, pressure_pa=None):
     """Fy and Mz (ISO-W) at every load [N], inclination [deg] and slip angle [deg], the slip varying
     fastest: a pandas DataFrame of fz_N, slip_deg, camber_deg, fy_N, mz_Nm."""
     import pandas as pd  # here: the rest of the module needs numpy only
 
     grid = np.array([(f, s, g) for f in fz_n for g in camber_deg for s in slip_deg])
-    r = steady_state(tyre, grid[:, 0], np.radians(grid[:, 1]), np.radians(grid[:, 2]), pressure_pa)
+    with np.errstate(all="ignore"):  # a bad value is a NaN in the table: implausible_curves names it
+        r = steady_state(tyre, grid[:, 0], np.radians(grid[:, 1]), np.radians(grid[:, 2]), pressure_pa)
     return pd.DataFrame({"fz_N": grid[:, 0], "slip_deg": grid[:, 1], "camber_deg": grid[:, 2],
                          "fy_N": r.fy, "mz_Nm": r.mz})  # fmt: skip

@@ -164,6 +164,28 @@ SCALING_DEFAULTS: Mapping[str, float] = MappingProxyType({
 REQUIRED_KEYS: tuple = tuple(k for keys in _REQUIRED_BY_SECTION.values() for k in keys)
 LATERAL_MODEL_KEYS: tuple = REQUIRED_KEYS + tuple(SCALING_DEFAULTS)
 _POSITIVE = ("FNOMIN", "UNLOADED_RADIUS", "NOMPRES", "INFLPRES", "LONGVL")
+# Plausible values of the keys with a physical meaning, in SI: (low, high, unit). A value outside
+# is a typo or a unit mistake (a radius in mm without [UNITS], a pressure in kPa), never a tyre;
+# the Magic Formula would turn it into forces of 1e24 N. The bounds are wide: a kart tyre to an
+# earthmover's, a bicycle's pressure to an aircraft's.
+_PRESSURE = (1e4, 1e7, "Pa")
+PLAUSIBLE: Mapping[str, tuple] = MappingProxyType({
+    "UNLOADED_RADIUS": (0.05, 2.0, "m"),
+    "FNOMIN": (50.0, 2e5, "N"), "FZMIN": (0.0, 2e5, "N"), "FZMAX": (50.0, 1e6, "N"),
+    "INFLPRES": _PRESSURE, "NOMPRES": _PRESSURE, "PRESMIN": (0.0, 1e7, "Pa"), "PRESMAX": _PRESSURE,
+    "LONGVL": (0.1, 150.0, "m/s"), "VXLOW": (0.0, 50.0, "m/s"),
+    "ALPMIN": (-math.pi / 2, math.pi / 2, "rad"), "ALPMAX": (-math.pi / 2, math.pi / 2, "rad"),
+    "CAMMIN": (-math.pi / 2, math.pi / 2, "rad"), "CAMMAX": (-math.pi / 2, math.pi / 2, "rad"),
+})  # fmt: skip
+# ranges whose low end must lie below the high end
+_RANGES = (("FZMIN", "FZMAX"), ("PRESMIN", "PRESMAX"), ("ALPMIN", "ALPMAX"), ("CAMMIN", "CAMMAX"))
+# A scaling factor is a multiplier near 1; LFZO and LMUY also divide (the nominal load, the
+# friction in Bt), so they must stay clear of zero.
+SCALING_RANGE = (0.0, 10.0)
+DIVIDING_SCALING = {"LFZO": 0.05, "LMUY": 0.05}
+# No Magic Formula coefficient of a real tyre comes near this (MFeval's example file peaks at
+# PEY5 = 421); beyond it the file is corrupt or the value a slip of the keyboard.
+COEFFICIENT_LIMIT = 1e4
 _STRING_SECTIONS = ("MDI_HEADER", "UNITS", "MODEL")  # where unquoted names are allowed
 
 _SECTION = re.compile(r"^\[\s*([A-Za-z0-9_ ]+?)\s*\]\s*(?:[$!].*)?$")
@@ -315,6 +337,11 @@ def parse_tir(text: str, source="<string>") -> TyreFile:
     for sec, entries in raw.items():
         sections[sec] = {}
         for key, (value, lineno, quoted) in entries.items():
+            coefficient = key in LATERAL_MODEL_KEYS or key in DIMENSIONAL_KEYS
+            if quoted and coefficient and sec not in ("UNITS", "MDI_HEADER"):
+                # a coefficient in quotes is a string to the format: name it, do not call it missing
+                hint = " (write it without quotes)" if _number(value) is not None else ""
+                fail(lineno, f"{key} = {_shown(value)} in [{sec}]: a quoted string, not a number{hint}")
             if quoted or sec == "UNITS":
                 sections[sec][key] = value
                 continue
@@ -432,4 +459,44 @@ def _check_model(sections, coefficients, lines, section_line, source, raw):
             raise ProblemError(
                 f"{source}: line {lines[key]}: {key} = {coefficients[key]:g}: must be positive"
             )
+    _check_plausible(coefficients, lines, source)
     return fittyp, side.strip().upper()
+
+
+def _check_plausible(coefficients, lines, source) -> None:
+    """Every physical key in its plausible range, every scaling factor and Magic Formula
+    coefficient of a sensible size; the message names the line, the key and the bound."""
+
+    def fail(key, what):
+        raise ProblemError(f"{source}: line {lines[key]}: {key} = {coefficients[key]:g}: {what}")
+
+    for key, (low, high, unit) in PLAUSIBLE.items():
+        value = coefficients.get(key)
+        if value is None or low <= value <= high:
+            continue
+        hint = ""
+        if unit == "Pa":
+            hint = " (pressures are read in pascals unless [UNITS] names PRESSURE, e.g. PRESSURE = 'kpa')"
+        elif unit in ("m", "N"):
+            hint = " (is [UNITS] missing, or naming the wrong unit?)"
+        fail(key, f"outside the plausible range {low:g}..{high:g} {unit} (after conversion to SI){hint}")
+    for low_key, high_key in _RANGES:
+        if low_key in coefficients and high_key in coefficients:
+            if not coefficients[low_key] < coefficients[high_key]:
+                fail(low_key, f"must be below {high_key} = {coefficients[high_key]:g}")
+    low, high = SCALING_RANGE
+    for key in SCALING_DEFAULTS:
+        if key not in lines:
+            continue
+        floor = DIVIDING_SCALING.get(key, low)
+        if not floor <= coefficients[key] <= high:
+            why = " (it divides: zero would make the forces infinite)" if key in DIVIDING_SCALING else ""
+            fail(key, f"a scaling factor must lie in {floor:g}..{high:g}{why}")
+    for key in LATERAL_MODEL_KEYS:
+        if key in lines and key not in PLAUSIBLE and abs(coefficients[key]) > COEFFICIENT_LIMIT:
+            fail(key, f"implausibly large for a Magic Formula coefficient (limit +-{COEFFICIENT_LIMIT:g})")
+
+
+def _shown(value: str) -> str:
+    """A value from a file as it may be printed: its repr, so control bytes show escaped."""
+    return repr(value)

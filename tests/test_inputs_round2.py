@@ -1,0 +1,124 @@
+"""Regression tests of issue 18's input classes: bad input is refused with exit 2 and a message
+that names the file or option and the key (never a traceback, never an absurd number written as a
+result), messages in the user's words, and the small conveniences of the tyre and inverse output."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from suspopt.cli import main
+from suspopt.errors import ProblemError
+from suspopt.tyres.tir import read_tir
+
+ROOT = Path(__file__).resolve().parents[1]
+BOOK = ROOT / "suspopt" / "data" / "tyres" / "PacejkaBook_Defaults.tir"
+
+
+def _set(text: str, key: str, value: str) -> str:
+    new, n = re.subn(rf"(?m)^{key}(\s*)=.*$", rf"{key}\1= {value}", text)
+    assert n == 1, key
+    return new
+
+
+def _tir(tmp_path, key, value, name="t.tir") -> Path:
+    path = tmp_path / name
+    path.write_text(_set(BOOK.read_text(), key, value))
+    return path
+
+
+def _line(path: Path, key: str) -> int:
+    for i, line in enumerate(path.read_text().splitlines(), start=1):
+        if re.match(rf"{key}\s*=", line):
+            return i
+    raise AssertionError(key)
+
+
+# --- class 1 and 2: .tir values that divide or are no tyre's ------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "words"),
+    [
+        ("LFZO", "0", "a scaling factor must lie in 0.05..10"),  # divides: ZeroDivisionError before
+        ("LMUY", "0", "a scaling factor must lie in 0.05..10"),
+        ("LKY", "-3", "a scaling factor must lie in 0..10"),
+        ("INFLPRES", "1e-300", "outside the plausible range 10000..1e+07 Pa"),
+        ("NOMPRES", "220", "PRESSURE = 'kpa'"),  # kPa written without [UNITS]
+        ("UNLOADED_RADIUS", "1e6", "outside the plausible range 0.05..2 m"),  # gave 1e24 N
+        ("FNOMIN", "1e-3", "outside the plausible range 50..200000 N"),  # was blamed on the mechanism
+        ("LONGVL", "1e9", "outside the plausible range 0.1..150 m/s"),
+        ("FZMAX", "50", "must be below FZMAX"),  # FZMIN = 100 above it
+        ("PKY1", "-1e9", "implausibly large for a Magic Formula coefficient"),
+    ],
+)
+def test_an_implausible_tir_value_is_refused_naming_line_and_key(tmp_path, key, value, words):
+    path = _tir(tmp_path, key, value)
+    with pytest.raises(ProblemError) as err:
+        read_tir(path)
+    msg = str(err.value)
+    named = "FZMIN" if key == "FZMAX" else key
+    assert msg.startswith(f"{path}: line {_line(path, named)}: {named} = "), msg
+    assert words in msg, msg
+
+
+def test_a_quoted_coefficient_is_named_as_not_a_number_not_missing(tmp_path):
+    path = _tir(tmp_path, "PCY1", "'1.3'")
+    with pytest.raises(ProblemError) as err:
+        read_tir(path)
+    msg = str(err.value)
+    assert "missing" not in msg
+    assert f"line {_line(path, 'PCY1')}: PCY1 = '1.3' in [LATERAL_COEFFICIENTS]: a quoted string" in msg
+
+
+def test_binary_bytes_of_a_tir_are_shown_escaped(tmp_path, capsys):
+    path = tmp_path / "bin.tir"
+    path.write_bytes(b"[MODEL]\nFITTYP = 61\x00\x1b[2J\x07\n")
+    assert main(["tyre", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "\x1b" not in err and "\x00" not in err and "\x07" not in err
+    assert "\\x1b" in err
+
+
+# --- the tyre command ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("option", "words"),
+    [
+        ("--fz=1e30", "--fz: 1e+30 N is beyond the plausible 40000 N (10 x the file's FNOMIN = 4000 N)"),
+        ("--camber=1e9", "--camber: 1e+09 deg is outside the plausible range +-45 deg"),
+        ("--slip=0,95", "--slip: 95 deg is outside the plausible range +-89 deg"),
+        ("--pressure=1e-300", "--pressure: 1e-300 Pa is outside the plausible range 10000..1e+07 Pa"),
+    ],
+)
+def test_the_tyre_command_refuses_implausible_operating_points(tmp_path, capsys, option, words):
+    assert main(["tyre", str(BOOK), option, "--out", str(tmp_path)]) == 2
+    assert words in capsys.readouterr().err
+    assert not (tmp_path / "tyre.csv").exists()
+
+
+@pytest.mark.parametrize("name", ["PacejkaBook_Defaults.tir", "PacejkaBook_Defaults"])
+def test_the_tyre_command_takes_a_shipped_tyre_by_name(tmp_path, capsys, monkeypatch, name):
+    monkeypatch.chdir(tmp_path)  # nothing of that name here: found among suspopt's tyres
+    assert main(["tyre", name, "--fz", "4000", "--slip=0", "--out", "o"]) == 0
+    assert (tmp_path / "o" / "tyre.csv").exists()
+
+
+def test_an_absolute_tyre_path_never_falls_back_to_a_shipped_tyre(tmp_path, capsys):
+    absent = tmp_path / "PacejkaBook_Defaults.tir"
+    assert main(["tyre", str(absent), "--out", str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err == f"error: {absent}: no such file\n"
+
+
+def test_a_tyre_giving_no_plausible_force_is_reported_failed_not_written(tmp_path, capsys):
+    # PVY1 = 10 passes the coefficient limit, but at Fz = FNOMIN (dfz = 0) the vertical shift
+    # alone is SVy = Fz PVY1 = 10 Fz (4.E29), and |Fy0 - SVy| <= Dy = Fz PDY1 = Fz: |Fy| >= 9 Fz at
+    # every slip, above any tyre's friction
+    path = _tir(tmp_path, "PVY1", "10")
+    assert main(["tyre", str(path), "--fz", "4000", "--out", str(tmp_path / "o")]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith("FAILED: t.tir: ") and "nothing written" in out
+    assert not (tmp_path / "o" / "tyre.csv").exists()
