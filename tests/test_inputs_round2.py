@@ -122,3 +122,88 @@ def test_a_tyre_giving_no_plausible_force_is_reported_failed_not_written(tmp_pat
     out = capsys.readouterr().out
     assert out.startswith("FAILED: t.tir: ") and "nothing written" in out
     assert not (tmp_path / "o" / "tyre.csv").exists()
+
+
+# --- class 1: targets, tolerances and the options that take a seed, a count or a list ---------
+
+
+F = "max_rack_force_N"
+
+
+def _targets(tmp_path, text: str) -> Path:
+    path = tmp_path / "targets.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        # min == max reached IPOPT as a CasADi RuntimeError (LBG > UBG after the range margin)
+        (f"[targets]\n{F} = {{min = 1900, max = 1900}}\n", f"targets.{F}: min = 1900 and max = 1900 leave"),
+        (f"[targets]\n{F} = {{min = 1900, max = 1900.0000001}}\n", "to hit one value give {value = 1900}"),
+        (f"[targets]\n{F} = 1900\n[constraints]\nkpi_deg = {{min = 13, max = 13}}\n",
+         "constraints.kpi_deg: min = 13 and max = 13 leave no room"),
+        (f"[targets]\n{F} = 1e300\n", f"targets.{F}: 1e+300 N is beyond the plausible"),
+        ("[targets]\nkpi_deg = {min = 400}\n", "targets.kpi_deg.min: 400 deg is beyond the plausible +-90"),
+        (f"[targets]\n{F} = {{value = 1900, weight = 1e300}}\n", "weight: must be <= 1e+06"),
+        (f"[targets]\n{F} = {{min = 1800, sigmas = 1e6}}\n", "sigmas: at most 10 standard deviations"),
+        (f"[targets]\n{F} = {{value = 1900, sigma_max = 1e9}}\n", "sigma_max: 1e+09 N is beyond"),
+    ],
+)  # fmt: skip
+def test_a_targets_file_that_ipopt_cannot_take_is_bad_input(tmp_path, capsys, text, words):
+    path = _targets(tmp_path, text)
+    code = main(["inverse", "--targets", str(path), "--starts", "1", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.startswith(f"error: {path}: ") and words in err, err
+    assert not (tmp_path / "o").exists()
+
+
+TOLERANCES = ROOT / "problems" / "tolerances_example.toml"
+
+
+def test_a_negative_seed_is_named_by_its_option(tmp_path, capsys):
+    args = ["tolerance", "--tolerances", str(TOLERANCES), "--monte-carlo", "4", "--out", str(tmp_path)]
+    assert main([*args, "--seed", "-1"]) == 2
+    assert capsys.readouterr().err == "error: --seed: must be an integer >= 0, got -1\n"
+
+
+def test_a_negative_seed_in_python_is_a_problem_error(problem):
+    from suspopt.studies.tolerance import tolerance
+
+    with pytest.raises(ProblemError, match=r"^seed: must be an integer >= 0, got -1$"):
+        tolerance(problem, 0.5, monte_carlo=4, seed=-1)
+
+
+@pytest.mark.parametrize("sigma", [1e6, 50.5])  # 1 km gave sigma(castor) = 123,332 deg
+def test_a_sigma_that_is_no_tolerance_is_refused(tmp_path, capsys, sigma):
+    path = tmp_path / "t.toml"
+    path.write_text(f"[tolerances]\ndefault_sigma_mm = 0.5\nh3_dz_mm = {sigma!r}\n")
+    assert main(["tolerance", "--tolerances", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {path}: tolerances.h3_dz_mm: {sigma:g} mm is no manufacturing tolerance")
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--responses", f"{F},{F}"], f"--responses: {F} is named twice"),
+        (["--factors", "kpi_deg,castor_deg,kpi_deg"], "--factors: kpi_deg is named twice"),
+        (["--responses=,,"], "--responses: no names given"),
+        (["--responses", "max_rack_force_N,,kpi_deg"], "--responses: an empty name in"),
+        (["--responses", "kpi_deg", "--factors", "kpi_deg"], "--responses, --factors: kpi_deg is in both"),
+    ],
+)
+def test_names_of_analyze_are_each_given_once(tmp_path, capsys, args, message):
+    assert main(["analyze", str(tmp_path), *args]) == 2  # checked before the table is read
+    assert capsys.readouterr().err.startswith(f"error: {message}")
+
+
+def test_the_analysis_in_python_refuses_a_name_twice():
+    import pandas as pd
+
+    from suspopt.statistics.analysis import analyze
+
+    with pytest.raises(ProblemError, match="^responses: max_rack_force_N is named twice"):
+        analyze(pd.DataFrame(), responses=["max_rack_force_N", "max_rack_force_N"])

@@ -28,8 +28,19 @@ def add_parser(subparsers):
     return p
 
 
-def _names(text):
-    return [t.strip() for t in text.split(",") if t.strip()] if text else None
+def _names(text, option: str):
+    """The comma-separated names of ``option`` (None when not given), each once."""
+    if text is None:
+        return None
+    names = [t.strip() for t in text.split(",")]
+    if not any(names):
+        raise ProblemError(f"{option}: no names given; leave the option out for the default")
+    if "" in names:
+        raise ProblemError(f"{option}: an empty name in {text!r} (names are separated by single commas)")
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            raise ProblemError(f"{option}: {name} is named twice; name each once")
+    return names
 
 
 def run(args) -> int:
@@ -45,9 +56,13 @@ def run(args) -> int:
     degree = (CROSS_DEGREES[-1] if several else 4) if args.degree is None else args.degree
     if degree not in DEGREES:
         raise ProblemError(f"--degree: must be in {DEGREES.start}..{DEGREES.stop - 1}, got {degree}")
+    responses, factors = _names(args.responses, "--responses"), _names(args.factors, "--factors")
+    both = [c for c in responses or () if c in (factors or ())]
+    if both:
+        raise ProblemError(f"--responses, --factors: {both[0]} is in both; give it in one")
     results = [Path(r) for r in args.results] if several else Path(args.results[0])
-    return analyze_dir(results, Path(args.out) if args.out else None, _names(args.responses),
-                       _names(args.factors), degree, with_model=args.with_model)  # fmt: skip
+    return analyze_dir(results, Path(args.out) if args.out else None, responses, factors, degree,
+                       with_model=args.with_model)  # fmt: skip
 
 
 def analyze_dir(results, out: Path | None, responses=None, factors=None, degree=4, quiet=False,

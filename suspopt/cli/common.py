@@ -43,9 +43,10 @@ def output_dir(path, key: str) -> Path:
     return checked(path, key)
 
 
-def parse_offsets(items) -> dict:
-    """The ``--offset NAME=VALUE`` options as ``{name: millimetres}``, each name checked."""
-    from suspopt.corners.hardpoints import parse_offset_name
+def parse_offsets(items, problem=None) -> dict:
+    """The ``--offset NAME=VALUE`` options as ``{name: millimetres}``, each name checked (and, given
+    the ``problem``, checked to move a point of its corner type); messages name ``--offset``."""
+    from suspopt.corners.hardpoints import check_offsets_fit, parse_offset_name
 
     offsets = {}
     for item in items or []:
@@ -53,7 +54,10 @@ def parse_offsets(items) -> dict:
         name = name.strip()
         if not sep:
             raise ProblemError(f"--offset {item!r}: expected NAME=VALUE, e.g. h3_dz_mm=10")
-        parse_offset_name(name)
+        try:
+            parse_offset_name(name)
+        except ProblemError as exc:
+            raise ProblemError(f"--offset {exc}") from None
         if name in offsets:
             raise ProblemError(f"--offset {name}: given twice; give each offset once")
         try:
@@ -62,6 +66,8 @@ def parse_offsets(items) -> dict:
             raise ProblemError(f"--offset {name}: {value!r} is not a number of millimetres") from None
         if not math.isfinite(offsets[name]):
             raise ProblemError(f"--offset {name}: must be a finite number of millimetres, got {value}")
+    if problem is not None:
+        check_offsets_fit(offsets, problem.suspension, "--offset")
     return offsets
 
 
@@ -72,3 +78,8 @@ def finite_option(option: str, value: float, *, positive: bool = False) -> float
     if positive and value <= 0:
         raise ProblemError(f"{option}: must be a positive number of millimetres, got {value:g}")
     return value
+
+
+def offset_problem(problem, items):
+    """The problem moved by the ``--offset`` options, checked against its corner type."""
+    return problem.with_offsets(parse_offsets(items, problem))

@@ -33,7 +33,7 @@ def run(args) -> int:
     from suspopt.model.evaluate import dense_curve, evaluate
 
     problem = load_problem(args.problem)
-    offsets = parse_offsets(args.offset)
+    offsets = parse_offsets(args.offset, problem)
     if args.plot:
         output_dir(args.plot, "--plot")
     result = evaluate(problem, offsets, convention=args.convention)

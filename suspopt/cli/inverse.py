@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from suspopt.cli.common import add_convention_arg, add_problem_args, output_dir, parse_offsets
+from suspopt.cli.common import add_convention_arg, add_problem_args, offset_problem, output_dir
 from suspopt.errors import ProblemError, check_int
 
 
@@ -48,7 +48,7 @@ def run(args) -> int:
             f"--out {args.out}: inverse writes its optimised problem.toml there, which is the problem "
             f"file given ({args.problem}); choose another --out"
         )
-    problem = load_problem(args.problem).with_offsets(parse_offsets(args.offset))
+    problem = offset_problem(load_problem(args.problem), args.offset)
     targets = load_targets(args.targets)
     tol = None
     if args.tolerances:

@@ -63,7 +63,7 @@ def run(args) -> int:
                 f"{step_option}: {size:g} over +-{span:g} ({option}) gives more than "
                 f"{MAX_TRAVEL_POSITIONS} positions"
             )
-    offsets = parse_offsets(args.offset)
+    offsets = parse_offsets(args.offset, problem)
     out = output_dir(args.out, "--out")
     name = problem.name
     tables = [

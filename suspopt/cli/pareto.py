@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from suspopt.cli.common import add_convention_arg, add_problem_args, output_dir, parse_offsets
+from suspopt.cli.common import add_convention_arg, add_problem_args, offset_problem, output_dir
 from suspopt.errors import check_int
 
 
@@ -39,7 +39,7 @@ def run(args) -> int:
     check_int("--starts", args.starts, 1)
     check_int("--seed", args.seed, 0)
     check_int("--cloud", args.cloud, 0)
-    problem = load_problem(args.problem).with_offsets(parse_offsets(args.offset))
+    problem = offset_problem(load_problem(args.problem), args.offset)
     targets = load_targets(args.targets, require_targets=False) if args.targets else None
     out = output_dir(args.out, "--out")  # every input read; the computation not yet started
     try:

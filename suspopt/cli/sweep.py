@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from suspopt.cli.analyze import analyze_dir
-from suspopt.cli.common import add_convention_arg, add_problem_args, parse_offsets
+from suspopt.cli.common import add_convention_arg, add_problem_args, offset_problem
 from suspopt.errors import ChunkFailed, ProblemError
 
 # suspopt.studies.designs.DESIGNS, written out: that module loads numpy and pandas
@@ -89,7 +89,7 @@ def _sweep(args, figures) -> int:
         os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")  # read when Dask is imported
     try:
         with DeferredInterrupts():  # no signal may land inside a CasADi call
-            problem = load_problem(args.problem).with_offsets(parse_offsets(args.offset))
+            problem = offset_problem(load_problem(args.problem), args.offset)
             df = sweep(
                 problem, args.design, factors=args.factors, levels=args.levels, samples=args.samples,
                 range_mm=args.range, seed=args.seed, convention=args.convention, workers=args.workers,

@@ -4,7 +4,7 @@ hardpoint tolerances."""
 from __future__ import annotations
 
 from suspopt.cli.common import add_convention_arg, add_problem_args, output_dir, parse_offsets
-from suspopt.errors import ProblemError
+from suspopt.errors import ProblemError, check_int
 
 
 def add_parser(subparsers):
@@ -35,11 +35,13 @@ def run(args) -> int:
     if not args.tolerances:
         raise ProblemError("--tolerances: a tolerances file is required (problems/tolerances_example.toml)")
     check_monte_carlo("--monte-carlo", args.monte_carlo)
+    check_int("--seed", args.seed, 0)  # numpy's generators take no negative seed
     problem = load_problem(args.problem)
     tol = load_tolerances(args.tolerances, problem.suspension)
+    offsets = parse_offsets(args.offset, problem)
     out = output_dir(args.out, "--out")  # every input read; the computation not yet started
     try:
-        result = tolerance(problem, tol, offsets=parse_offsets(args.offset), monte_carlo=args.monte_carlo,
+        result = tolerance(problem, tol, offsets=offsets, monte_carlo=args.monte_carlo,
                            seed=args.seed, convention=args.convention, scheduler=args.scheduler)  # fmt: skip
     except ModelFailure as exc:
         print(f"FAILED: {exc}")

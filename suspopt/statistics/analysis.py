@@ -39,6 +39,8 @@ from suspopt.statistics.cross_type import CROSS_DEGREES, CrossType, cross_type, 
 from suspopt.statistics.regression import backward_elimination, design_matrix, ols, too_many_terms
 from suspopt.statistics.table import (
     ALL_OFFSETS,
+    check_apart,
+    chosen_names,
     converged_rows,
     is_constant,
     numeric_column,
@@ -194,8 +196,9 @@ def analyze(
         Base samples of the Sobol indices; size of the Latin hypercube (0 skips either).
     """
     _check_arguments(degree, problem, with_model, sobol_samples, lhs_samples)
-    responses = list(responses or PERFORMANCE)
-    factors = list(factors or STEERING_AXIS_FACTORS)
+    responses = chosen_names(responses, PERFORMANCE, "responses")
+    factors = chosen_names(factors, STEERING_AXIS_FACTORS, "factors")
+    check_apart(responses, factors)
     for name in [*responses, *factors]:
         if name not in df.columns:
             raise ProblemError(f"{name}: not a column of the sweep table")

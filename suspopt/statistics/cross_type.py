@@ -23,6 +23,8 @@ from suspopt.statistics.table import (
     ALL_OFFSETS,
     GAIN_FACTORS,
     GEOMETRY_FACTORS,
+    check_apart,
+    chosen_names,
     converged_rows,
     is_constant,
     numeric_column,
@@ -271,8 +273,9 @@ def cross_type(
         raise ProblemError(
             "with_model=True runs the model and needs every sweep's problem (problems={label: ...})"
         )
-    responses = list(responses or PERFORMANCE)
-    factors = list(factors or STEERING_AXIS_FACTORS)
+    responses = chosen_names(responses, PERFORMANCE, "responses")
+    factors = chosen_names(factors, STEERING_AXIS_FACTORS, "factors")
+    check_apart(responses, factors)
     extra = [*GEOMETRY_FACTORS, *(GAIN_FACTORS if with_model else ())]
     left_out = {
         f: f"not a column of the {lb} table"

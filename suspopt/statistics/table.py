@@ -26,6 +26,33 @@ MIN_ROWS = 10  # converged rows an analysis needs
 CONSTANT_SPREAD = 1e-9
 
 
+def chosen_names(names, default, keyword: str) -> list:
+    """The ``responses`` or ``factors`` asked for (``default`` when None) as a list of distinct
+    names; an empty list, a name that is not a non-empty string or a name given twice is refused."""
+    if names is None:
+        return list(default)
+    if isinstance(names, str):
+        names = [names]
+    names = list(names)
+    if not names:
+        raise ProblemError(f"{keyword}: an empty list; leave it out for the default")
+    seen = set()
+    for name in names:
+        if not isinstance(name, str) or not name.strip():
+            raise ProblemError(f"{keyword}: {name!r} is not a column name")
+        if name in seen:
+            raise ProblemError(f"{keyword}: {name} is named twice; name each once")
+        seen.add(name)
+    return names
+
+
+def check_apart(responses, factors) -> None:
+    """A column is explained or explains, not both."""
+    both = [c for c in responses if c in factors]
+    if both:
+        raise ProblemError(f"{both[0]}: named among both the responses and the factors; give it as one")
+
+
 def is_constant(values) -> bool:
     """True when the values do not vary beyond round-off (see CONSTANT_SPREAD)."""
     v = np.asarray(values, dtype=float)

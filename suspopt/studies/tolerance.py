@@ -53,6 +53,9 @@ MAX_MC_SAMPLES = 1_000_000  # more than this is a typo, not a study
 ROUND_OFF_REL = 1e-10
 TORNADO = "max_rack_force_N"  # the quantity of the tornado chart
 TORNADO_BARS = 15  # coordinates shown; the rest are summed into one bar
+# a standard deviation above this is a unit slip (metres for millimetres), not a tolerance: 1 km gave
+# sigma(castor) = 123,332 deg
+MAX_SIGMA_MM = 50.0
 
 # ----------------------------------------------------------------------------------------------
 # tolerances file
@@ -74,6 +77,11 @@ def _sigma(where: str, value) -> float:
         raise ProblemError(f"{where}: must be a finite number of millimetres, got {value!r}")
     if value < 0:
         raise ProblemError(f"{where}: a standard deviation cannot be negative, got {value:g} mm")
+    if value > MAX_SIGMA_MM:
+        raise ProblemError(
+            f"{where}: {value:g} mm is no manufacturing tolerance (at most {MAX_SIGMA_MM:g} mm: beyond it "
+            "the first-order analysis is meaningless and the points leave the model's validity)"
+        )
     return float(value)
 
 
@@ -394,6 +402,7 @@ def tolerance(problem, sigmas, *, offsets: dict | None = None, monte_carlo: int 
         client), as ``suspopt.sweep(..., scheduler=...)`` does; the samples are the same.
     """
     check_monte_carlo("monte_carlo", monte_carlo)
+    check_int("seed", seed, 0)  # numpy's generators take no negative seed
     tol = as_tolerances(sigmas, problem.suspension)
     offsets = dict(offsets or {})
     lin = linearise(problem, offsets, convention)

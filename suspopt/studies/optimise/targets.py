@@ -25,6 +25,17 @@ from suspopt.model.performance import QUANTITIES
 DEFAULT_RANGE_MM = 10.0  # half-width of a design-space offset the file does not bound
 FEAS_TOL = 1e-6  # scaled constraint violation accepted as feasible
 MAX_QUANTITIES = ("max_rack_force_N", "slip_at_max_deg", "ay_at_max_mps2")  # of the curve's maximum
+# The NLP imposes a range this part of its scale inside each end (nlp.RANGE_MARGIN = 1e-8), so a
+# range narrower than this leaves IPOPT an empty interval: refused, with the value target offered
+MIN_RANGE_REL = 1e-6
+# Plausible sizes of a quantity by its unit (the end of its name): a target beyond them is a typo
+# (1e300 N, 1 km of scrub), not a car. The longest matching suffix decides.
+PLAUSIBLE_BY_UNIT = (
+    ("_N_per_deg", 1e6, "N/deg"), ("_N_per_mps2", 1e6, "N/(m/s²)"), ("_deg", 90.0, "deg"),
+    ("_mm", 2000.0, "mm"), ("_mps2", 100.0, "m/s²"), ("_N", 1e6, "N"),
+)  # fmt: skip
+MAX_SIGMAS = 10.0  # a band of more standard deviations than this is no tolerance requirement
+MAX_WEIGHT = 1e6
 
 
 @dataclass(frozen=True)
@@ -107,7 +118,22 @@ def _table(doc: dict, key: str, what: str) -> dict:
     return value
 
 
-def _range(where: str, spec, keys=("min", "max")) -> tuple[float | None, float | None]:
+def plausible_limit(name: str) -> tuple[float, str]:
+    """The largest plausible magnitude of quantity ``name`` and its unit."""
+    for suffix, limit, unit in PLAUSIBLE_BY_UNIT:
+        if name.endswith(suffix):
+            return limit, unit
+    return 1e6, ""
+
+
+def _plausible(where: str, name: str, value: float) -> float:
+    limit, unit = plausible_limit(name)
+    if abs(value) > limit:
+        raise ProblemError(f"{where}: {value:g} {unit} is beyond the plausible +-{limit:g} {unit} of {name}")
+    return value
+
+
+def _range(where: str, spec, keys=("min", "max"), name: str = "") -> tuple[float | None, float | None]:
     if not isinstance(spec, dict) or not spec:
         raise ProblemError(f"{where}: expected a number, {{value = ...}} or a range {{min = ..., max = ...}}")
     unknown = sorted(set(spec) - set(keys))
@@ -122,6 +148,17 @@ def _range(where: str, spec, keys=("min", "max")) -> tuple[float | None, float |
             raise ProblemError(f"{where}.{k}: must be a finite number, got {v!r}")
     if lo is not None and hi is not None and lo > hi:
         raise ProblemError(f"{where}: empty range, min = {lo:g} > max = {hi:g}")
+    if lo is not None and hi is not None:
+        width = MIN_RANGE_REL * max(abs(hi), abs(lo), 1e-3)
+        if hi - lo <= width:
+            raise ProblemError(
+                f"{where}: min = {lo:g} and max = {hi:g} leave no room (a range must be wider than "
+                f"{width:.3g}); to hit one value give {{value = {lo:g}}}"
+            )
+    if name:
+        for k, v in (("min", lo), ("max", hi)):
+            if v is not None:
+                _plausible(f"{where}.{k}", name, v)
     return (None if lo is None else float(lo)), (None if hi is None else float(hi))
 
 
@@ -147,6 +184,10 @@ def _scatter(where: str, spec: dict) -> tuple[dict, float | None, float | None]:
             raise ProblemError(f"{where}.{key}: must be a finite number, got {v!r}")
         if v is not None and v <= 0:
             raise ProblemError(f"{where}.{key}: must be > 0, got {v:g}")
+        if v is not None and key == "sigmas" and v > MAX_SIGMAS:
+            raise ProblemError(f"{where}.sigmas: at most {MAX_SIGMAS:g} standard deviations, got {v:g}")
+        if v is not None and key == "sigma_max":
+            _plausible(f"{where}.sigma_max", where.rpartition(".")[2], v)
         found.append(None if v is None else float(v))
     return rest, found[0], found[1]
 
@@ -163,7 +204,7 @@ def _target(name: str, spec) -> Target:
     if isinstance(spec, int | float) and not isinstance(spec, bool):
         if not math.isfinite(spec):
             raise ProblemError(f"{where}: must be a finite number, got {spec}")
-        return Target(name, value=float(spec))
+        return Target(name, value=_plausible(where, name, float(spec)))
     if not isinstance(spec, dict):
         raise ProblemError(f"{where}: expected a number, {{value = ...}} or a range {{min = ..., max = ...}}")
     spec, sigmas, sigma_max = _scatter(where, spec)
@@ -186,6 +227,9 @@ def _target(name: str, spec) -> Target:
                 raise ProblemError(f"{where}.{k}: must be a finite number, got {v!r}")
         if weight <= 0:
             raise ProblemError(f"{where}.weight: must be > 0, got {weight:g}")
+        if weight > MAX_WEIGHT:
+            raise ProblemError(f"{where}.weight: must be <= {MAX_WEIGHT:g}, got {weight:g}")
+        _plausible(f"{where}.value", name, float(value))
         return Target(name, value=float(value), weight=float(weight), sigma_max=sigma_max)
     if "weight" in spec:
         # a range is imposed as a constraint, so a weight would have nothing to weigh
@@ -203,7 +247,7 @@ def _ranged(where, name, spec, sigmas, sigma_max, keys) -> Target:
         raise _unknown(where, unknown[0], keys)
     if not spec and sigma_max is None and sigmas is None:
         raise ProblemError(f"{where}: expected a number, {{value = ...}} or a range {{min = ..., max = ...}}")
-    lo, hi = _range(where, spec, keys=keys) if spec else (None, None)
+    lo, hi = _range(where, spec, keys=keys, name=name) if spec else (None, None)
     if lo is None and hi is None:
         if sigmas is not None:
             raise ProblemError(f"{where}.sigmas: a band of sigmas standard deviations needs a min or a max")
