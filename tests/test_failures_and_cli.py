@@ -104,8 +104,8 @@ def test_kinematics_command_writes_csv_and_png(tmp_path):
         ),
         (
             ["evaluate", "--offset", "h3dz=1"],
-            "error: h3dz: not an offset name (expected POINT_dx_mm, POINT_dy_mm or POINT_dz_mm, POINT a "
-            "hardpoint: h1, h2, h3, ... of a McPherson; lower_front_pivot, lower_rear_pivot, "
+            "error: --offset h3dz: not an offset name (expected POINT_dx_mm, POINT_dy_mm or POINT_dz_mm, "
+            "POINT a hardpoint: h1, h2, h3, ... of a McPherson; lower_front_pivot, lower_rear_pivot, "
             "upper_front_pivot, ... of a double wishbone)",
         ),
         (

@@ -207,3 +207,136 @@ def test_the_analysis_in_python_refuses_a_name_twice():
 
     with pytest.raises(ProblemError, match="^responses: max_rack_force_N is named twice"):
         analyze(pd.DataFrame(), responses=["max_rack_force_N", "max_rack_force_N"])
+
+
+# --- class 6: messages in the user's words --------------------------------------------------------
+
+DW = ROOT / "problems" / "lotus_double_wishbone.toml"
+
+
+def test_a_misspelt_option_gets_the_closest_real_one(capsys):
+    assert main(["sweep", "--sampels", "3"]) == 2
+    err = capsys.readouterr().err
+    assert "unrecognized arguments: --sampels; --sampels: did you mean --samples?" in err
+
+
+def test_a_negative_value_taken_for_an_option_gets_the_equals_spelling(capsys):
+    assert main(["tyre", str(BOOK), "--slip", "-8:8:1"]) == 2
+    err = capsys.readouterr().err
+    assert "argument --slip: expected one argument" in err and "e.g. --slip=-8:8:1" in err
+
+
+def test_every_option_has_help_with_its_default_and_no_markup():
+    import argparse
+
+    from suspopt.cli import build_parser
+
+    top = build_parser()
+    assert "``" not in top.format_help()
+    sub = next(a for a in top._actions if isinstance(a, argparse._SubParsersAction))
+    for name, parser in sub.choices.items():
+        text = parser.format_help()
+        assert "``" not in text, name
+        for action in parser._actions:
+            if action.dest == "help":
+                continue
+            assert action.help, (name, action.dest)
+            shown = parser._get_formatter()._get_help_string(action) % vars(action)
+            if action.option_strings and action.default is not None and action.default is not False:
+                assert "default" in shown, (name, action.option_strings, shown)
+
+
+def test_a_double_wishbone_without_its_type_is_told_which_type_it_is(tmp_path, capsys):
+    text = DW.read_text()
+    text = re.sub(r"(?m)^\[suspension\]\n(#.*\n)*type\s*=.*\n", "", text)
+    assert "[suspension]" not in text and 'type = "double_wishbone"' not in text
+    path = tmp_path / "dw.toml"
+    path.write_text(text)
+    assert main(["evaluate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {path}: hardpoints: these are the points of a double wishbone")
+    assert 'add [suspension] type = "double_wishbone"' in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "start"),
+    [
+        (["evaluate", str(DW), "--offset", "h3_dz_mm=1"], "error: --offset: h3_dz_mm moves h3, a point of a"),
+        (["evaluate", "--offset", "h33_dz_mm=1"], "error: --offset h33_dz_mm: not an offset name"),
+        (["evaluate", "--offset", "h3_dz_mm=1e9"], "error: hardpoints.h3[z]: must be <= 10000, got 1e+09"),
+        (["tolerance", "--tolerances", str(TOLERANCES), "--monte-carlo", "4", "--scheduler", "nowhere"],
+         "error: --scheduler: "),
+        (["sweep", "--factors", "", "--quiet"], "error: --factors: no names given"),
+        (["pareto", "--objectives", "max_rack_force_N:min,kpi_deg:max", "--cloud", "99999999"],
+         "error: --cloud: must be an integer in 0..100000"),
+        (["inverse", "--targets", str(ROOT / "problems" / "targets_example.toml"), "--starts", "99999999"],
+         "error: --starts: must be an integer in 1..1000"),
+    ],
+)  # fmt: skip
+def test_command_line_messages_name_the_option_not_the_library_keyword(tmp_path, capsys, argv, start):
+    out = [] if argv[0] == "evaluate" else ["--out", str(tmp_path / "o")]
+    assert main([*argv, *out]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(start), err
+    if "1e9" in argv[-1]:
+        assert "(the problem moved by --offset h3_dz_mm=1e+09)" in err
+
+
+def test_control_characters_from_a_file_are_shown_escaped(tmp_path, capsys):
+    text = (ROOT / "problems" / "thesis_mcpherson.toml").read_text()
+    path = tmp_path / "p.toml"
+    path.write_text(text.replace("[vehicle]\n", '[vehicle]\n"\\u001b[2Jbad\\u0007" = 1\n', 1))
+    assert main(["evaluate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "\x1b" not in err and "\x07" not in err and "\\x1b[2Jbad\\x07: unknown key" in err
+    named = text.replace('name = "thesis_mcpherson"', 'name = "thesis\\u001b]0;owned\\u0007"', 1)
+    assert named != text
+    path.write_text(named)
+    assert main(["evaluate", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "\x1b" not in out and out.startswith("thesis\\x1b]0;owned\\x07  (")
+
+
+def test_library_warnings_never_reach_stderr_and_studies_still_count_them(monkeypatch, capsys):
+    import warnings
+
+    import numpy as np
+
+    import suspopt.cli.evaluate as command
+
+    counted = []
+
+    def run(args):
+        np.log(np.zeros(1))  # numpy's RuntimeWarning, as a library inside a command gives it
+        with warnings.catch_warnings(record=True) as seen:  # a study that counts its own warnings
+            warnings.simplefilter("always")
+            np.log(np.zeros(1))
+        counted.append(len(seen))
+        return 0
+
+    monkeypatch.setattr(command, "run", run)
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        assert main(["evaluate"]) == 0
+    assert counted == [1]
+    assert capsys.readouterr().err == ""
+
+
+# --- class 9: inverse output as engineers write ranges --------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("entry", "text"),
+    [
+        ({"name": "max_rack_force_N", "target": 1900.0}, "1900 N"),
+        ({"name": "on_centre_rate_N_per_deg", "min": 700.0, "max": None}, ">= 700 N/deg"),
+        ({"name": "kpi_deg", "min": None, "max": 13.5}, "<= 13.5 deg"),
+        ({"name": "kpi_deg", "min": 12.5, "max": 13.5, "sigmas": 3.0}, "12.5..13.5 deg +-3 sigma"),
+        ({"name": "max_rack_force_N", "min": None, "max": None, "sigma_max": 20.0}, "any, sigma <= 20 N"),
+    ],
+)
+def test_inverse_prints_ranges_as_engineers_write_them(entry, text):
+    from suspopt.cli.inverse import wanted
+
+    assert wanted(entry) == text
+    assert "None" not in wanted(entry) and "[" not in wanted(entry)

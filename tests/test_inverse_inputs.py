@@ -97,7 +97,7 @@ def no_computation(monkeypatch):
 
 def test_starts_zero_is_exit_2(tmp_path, capsys, no_computation):
     code, err = _run(capsys, "--targets", str(EXAMPLE), "--starts", "0", "--out", str(tmp_path / "o"))
-    assert (code, err) == (2, "error: --starts: must be an integer >= 1, got 0\n")
+    assert (code, err) == (2, "error: --starts: must be an integer in 1..1000, got 0\n")
 
 
 def test_out_that_is_a_file_is_exit_2_before_computing(tmp_path, capsys, no_computation):

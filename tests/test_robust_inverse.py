@@ -10,6 +10,7 @@ standard errors, and each is shown to fail on the non-robust twin, whose band st
 
 import json
 import math
+import re
 from dataclasses import replace
 from pathlib import Path
 
@@ -276,7 +277,8 @@ def test_cli_reports_the_scatter(tmp_path, capsys):
                  "--monte-carlo", "60", "--out", str(out)])  # fmt: skip
     assert code == 0
     text = capsys.readouterr().out
-    assert "  target     kpi_deg                      want [12.5, 13.5] +-3s got 13.0343      met" in text
+    row = r"  target     kpi_deg {22}want 12\.5\.\.13\.5 deg \+-3 sigma +got 13\.0343      met"
+    assert re.search(row, text)
     assert (
         f"scatter under {TOLERANCES}: sigma first order, Monte Carlo (60 samples, seed 0, 0 failed)" in text
     )

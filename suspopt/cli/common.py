@@ -26,13 +26,16 @@ def add_problem_args(parser) -> None:
         "--offset",
         action="append",
         metavar="NAME=MM",
-        help="hardpoint offset, e.g. h3_dz_mm=10 (repeatable)",
+        help="hardpoint offset [mm], e.g. h3_dz_mm=10 (repeatable; default: none)",
     )
 
 
 def add_convention_arg(parser) -> None:
     """``--convention``, the design-factor sign convention."""
-    parser.add_argument("--convention", choices=CONVENTIONS, default=CONVENTIONS[0])
+    parser.add_argument(
+        "--convention", choices=CONVENTIONS, default=CONVENTIONS[0],
+        help="sign convention of the design factors: iso (ISO 8855) or thesis (the thesis' signs)",
+    )  # fmt: skip
 
 
 def output_dir(path, key: str) -> Path:
@@ -81,5 +84,30 @@ def finite_option(option: str, value: float, *, positive: bool = False) -> float
 
 
 def offset_problem(problem, items):
-    """The problem moved by the ``--offset`` options, checked against its corner type."""
-    return problem.with_offsets(parse_offsets(items, problem))
+    """The problem moved by the ``--offset`` options, checked against its corner type and the
+    problem's own bounds (a message from the moved problem says it came from --offset)."""
+    offsets = parse_offsets(items, problem)
+    try:
+        return problem.with_offsets(offsets)
+    except ProblemError as exc:
+        given = " ".join(f"--offset {k}={v:g}" for k, v in offsets.items())
+        raise ProblemError(f"{exc} (the problem moved by {given})") from None
+
+
+class named_as_options:
+    """Within it, a :class:`ProblemError` whose message starts with a library keyword of
+    ``options`` (``scheduler: ...``) is raised again under the option's name (``--scheduler: ...``):
+    a command's messages speak of its options, not of the Python arguments behind them."""
+
+    def __init__(self, options: dict):
+        self.options = options
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, exc, tb):
+        if kind is not None and issubclass(kind, ProblemError):
+            key, sep, rest = str(exc).partition(":")
+            if sep and key in self.options:
+                raise ProblemError(f"{self.options[key]}:{rest}") from None
+        return False

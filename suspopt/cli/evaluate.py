@@ -5,8 +5,9 @@ from __future__ import annotations
 import json
 import logging
 
-from suspopt.cli.common import add_convention_arg, add_problem_args, output_dir, parse_offsets
+from suspopt.cli.common import add_convention_arg, add_problem_args, offset_problem, output_dir, parse_offsets
 from suspopt.core.units import unit_of
+from suspopt.core.validate import printable
 
 log = logging.getLogger("suspopt")
 
@@ -34,6 +35,7 @@ def run(args) -> int:
 
     problem = load_problem(args.problem)
     offsets = parse_offsets(args.offset, problem)
+    offset_problem(problem, args.offset)  # the moved points within the problem's bounds
     if args.plot:
         output_dir(args.plot, "--plot")
     result = evaluate(problem, offsets, convention=args.convention)
@@ -52,7 +54,7 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(result.to_dict(), indent=2, allow_nan=False))
     else:
-        print(f"{problem.name}  ({problem.source})")
+        print(printable(f"{problem.name}  ({problem.source})"))
         if result.offsets:
             print("offsets: " + ", ".join(f"{k}={v:g}" for k, v in result.offsets.items()))
         print(_table(f"Design factors ({args.convention})", result.design_factors))

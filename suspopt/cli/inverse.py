@@ -7,13 +7,15 @@ from pathlib import Path
 from suspopt.cli.common import add_convention_arg, add_problem_args, offset_problem, output_dir
 from suspopt.errors import ProblemError, check_int
 
+MAX_STARTS = 1000  # IPOPT runs of one inverse design; more is a typo, not a study
+
 
 def add_parser(subparsers):
     p = subparsers.add_parser("inverse", help="IPOPT finds hardpoint offsets that meet target performance")
     add_problem_args(p)
     p.add_argument("--targets", metavar="TARGETS.toml", help="targets, constraints and design space")
-    p.add_argument("--starts", type=int, default=8, help="multi-start count")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--starts", type=int, default=8, help="IPOPT starts, an integer >= 1")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random starts, an integer >= 0")
     add_convention_arg(p)
     p.add_argument(
         "--tolerances",
@@ -27,7 +29,7 @@ def add_parser(subparsers):
         metavar="N",
         help="samples of the Monte Carlo check at the solution (with --tolerances; 0: none)",
     )
-    p.add_argument("--out", default="results/inverse", metavar="DIR")
+    p.add_argument("--out", default="results/inverse", metavar="DIR", help="output directory")
     return p
 
 
@@ -40,7 +42,7 @@ def run(args) -> int:
     if not args.targets:
         raise ProblemError("--targets: a targets file is required (see problems/targets_example.toml)")
     # the library's checks, under the options' names and before any file is read
-    check_int("--starts", args.starts, 1)
+    check_int("--starts", args.starts, 1, MAX_STARTS)
     check_int("--seed", args.seed, 0)
     check_monte_carlo("--monte-carlo", args.monte_carlo)
     if args.problem and (Path(args.out) / "problem.toml").resolve() == Path(args.problem).resolve():
@@ -72,6 +74,31 @@ def _num(v) -> str:
     return "-" if v is None else f"{v:.4f}"
 
 
+def wanted(e: dict) -> str:
+    """What a target or constraint asks for, as an engineer writes it: ``1900 N``, ``>= 700 N/deg``,
+    ``12.5..13.5 deg``, with its scatter requirement (``+-3 sigma``, ``sigma <= 20 N``)."""
+    from suspopt.core.units import unit_of
+
+    unit = unit_of(e["name"])
+    unit = f" {unit}" if unit else ""
+    lo, hi = e.get("min"), e.get("max")
+    if "target" in e:
+        text = f"{e['target']:g}{unit}"
+    elif lo is not None and hi is not None:
+        text = f"{lo:g}..{hi:g}{unit}"
+    elif lo is not None:
+        text = f">= {lo:g}{unit}"
+    elif hi is not None:
+        text = f"<= {hi:g}{unit}"
+    else:
+        text = "any"  # a bare scatter requirement
+    if e.get("sigmas") is not None:
+        text += f" +-{e['sigmas']:g} sigma"
+    if e.get("sigma_max") is not None:
+        text += f", sigma <= {e['sigma_max']:g}{unit}"
+    return text
+
+
 def _print_result(result, starts: int, tolerances: str | None) -> None:
     """The outcome: the runs, the design, each target and, with tolerances, its scatter."""
     runs = [s for s in result.starts if s["ipopt_status"] != "not run"]
@@ -86,17 +113,12 @@ def _print_result(result, starts: int, tolerances: str | None) -> None:
         print(f"design: {result.chosen}")
     if result.offsets_mm:
         print("offsets: " + ", ".join(f"{k}={v:+.3f}" for k, v in result.offsets_mm.items()))
-    for e in result.targets:
-        want = f"{e['target']:g}" if "target" in e else f"[{e['min']}, {e['max']}]"
-        if want == "[None, None]":
-            want = "any"  # a bare scatter requirement
+    wants = [wanted(e) for e in result.targets]
+    width = max([16, *map(len, wants)])
+    for e, want in zip(result.targets, wants, strict=True):
         got = "failed" if e["achieved"] is None else f"{e['achieved']:.4f}"
         verdict = "met" if e["met"] else "MISSED"
-        if e.get("sigmas") is not None:
-            want += f" +-{e['sigmas']:g}s"
-        if e.get("sigma_max") is not None:
-            want += f" s<={e['sigma_max']:g}"
-        print(f"  {e['kind']:<10s} {e['name']:<28s} want {want:<16s} got {got:<12s} {verdict}")
+        print(f"  {e['kind']:<10s} {e['name']:<28s} want {want:<{width}s} got {got:<12s} {verdict}")
     if result.scatter:
         mc = result.scatter.get("monte_carlo")
         head = f"scatter under {tolerances}: sigma first order"

@@ -3,7 +3,7 @@ a CSV and a PNG each (docs/model.md §2.6)."""
 
 from __future__ import annotations
 
-from suspopt.cli.common import add_problem_args, finite_option, output_dir, parse_offsets
+from suspopt.cli.common import add_problem_args, finite_option, offset_problem, output_dir, parse_offsets
 from suspopt.errors import ProblemError
 
 MAX_TRAVEL_POSITIONS = 10_000  # a finer grid than this is a typo, not a study
@@ -16,16 +16,24 @@ def add_parser(subparsers):
         "kinematics", help="bump, rack and roll sweeps as Lotus prints them, CSV and PNG"
     )
     add_problem_args(p)
-    p.add_argument("--out", default="results/kinematics", metavar="DIR")
+    p.add_argument("--out", default="results/kinematics", metavar="DIR", help="output directory")
     p.add_argument("--travel", type=float, default=100.0, help="bump travel (contact point) each way [mm]")
     p.add_argument("--step", type=float, default=2.0, help="travel step [mm]")
     p.add_argument("--rack", type=float, default=0.0, help="rack travel held [mm]")
     p.add_argument(
-        "--steer", type=float, default=None, metavar="MM", help="rack sweep each way [mm]: steering.csv"
+        "--steer",
+        type=float,
+        default=None,
+        metavar="MM",
+        help="rack sweep each way [mm]: steering.csv (default: none)",
     )
     p.add_argument("--steer-step", type=float, default=2.0, metavar="MM", help="rack sweep step [mm]")
     p.add_argument(
-        "--roll", type=float, default=None, metavar="DEG", help="body roll each way [deg]: roll.csv"
+        "--roll",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="body roll each way [deg]: roll.csv (default: none)",
     )
     p.add_argument("--roll-step", type=float, default=0.5, metavar="DEG", help="roll step [deg]")
     return p
@@ -64,6 +72,7 @@ def run(args) -> int:
                 f"{MAX_TRAVEL_POSITIONS} positions"
             )
     offsets = parse_offsets(args.offset, problem)
+    offset_problem(problem, args.offset)  # the moved points within the problem's bounds
     out = output_dir(args.out, "--out")
     name = problem.name
     tables = [

@@ -6,7 +6,11 @@ from __future__ import annotations
 import math
 
 from suspopt.cli.common import add_convention_arg, add_problem_args, offset_problem, output_dir
+from suspopt.core.validate import printable
 from suspopt.errors import check_int
+
+MAX_STARTS = 1000  # IPOPT starts of each end of the front; more is a typo, not a study
+MAX_CLOUD = 100_000  # random designs under the front: a figure's background, not a sweep
 
 
 def add_parser(subparsers):
@@ -17,9 +21,9 @@ def add_parser(subparsers):
     p.add_argument("--points", type=int, default=10, help="points on the front, both ends included")
     p.add_argument("--starts", type=int, default=4, help="multi-start count of each end of the front")
     p.add_argument("--cloud", type=int, default=500, help="random designs drawn under the front")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="seed of the starts and the cloud, an integer >= 0")
     add_convention_arg(p)
-    p.add_argument("--out", default="results/pareto", metavar="DIR")
+    p.add_argument("--out", default="results/pareto", metavar="DIR", help="output directory")
     return p
 
 
@@ -36,9 +40,9 @@ def run(args) -> int:
 
     objectives = parse_objectives(args.objectives)
     check_int("--points", args.points, 2, MAX_POINTS)
-    check_int("--starts", args.starts, 1)
+    check_int("--starts", args.starts, 1, MAX_STARTS)
     check_int("--seed", args.seed, 0)
-    check_int("--cloud", args.cloud, 0)
+    check_int("--cloud", args.cloud, 0, MAX_CLOUD)
     problem = offset_problem(load_problem(args.problem), args.offset)
     targets = load_targets(args.targets, require_targets=False) if args.targets else None
     out = output_dir(args.out, "--out")  # every input read; the computation not yet started
@@ -46,7 +50,7 @@ def run(args) -> int:
         result = pareto(problem, objectives, targets, points=args.points, starts=args.starts, seed=args.seed,
                         convention=args.convention, cloud=args.cloud)  # fmt: skip
     except ModelFailure as exc:
-        print(f"FAILED: {exc}")
+        print(printable(f"FAILED: {exc}"))
         return 1
     paths = write_outputs(result, out, title=f"{problem.name}: Pareto front")
     o1, o2 = objectives

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from suspopt.cli.analyze import analyze_dir
 from suspopt.cli.common import add_convention_arg, add_problem_args, offset_problem
+from suspopt.core.validate import printable
 from suspopt.errors import ChunkFailed, ProblemError
 
 # suspopt.studies.designs.DESIGNS, written out: that module loads numpy and pandas
@@ -29,12 +30,16 @@ OPTIONS = {"design": "--design", "factors": "--factors", "levels": "--levels", "
 def add_parser(subparsers):
     p = subparsers.add_parser("sweep", help="design of experiments over hardpoint offsets, to disk")
     add_problem_args(p)
-    p.add_argument("--design", choices=DESIGNS, default=DESIGNS[0])
-    p.add_argument("--levels", type=int, default=3, help="factorial levels per factor")
-    p.add_argument("--samples", type=int, default=512, help="configurations of lhs and sobol")
-    p.add_argument("--range", type=float, default=None, metavar="MM", help="offsets span +-MM (default 10)")
+    p.add_argument("--design", choices=DESIGNS, default=DESIGNS[0],
+                   help="the design of experiments: the thesis' 512, a full factorial, a Latin hypercube "
+                        "or a Sobol sequence")  # fmt: skip
+    p.add_argument("--levels", type=int, default=3, help="levels per factor of the factorial design")
+    p.add_argument("--samples", type=int, default=512, help="configurations of the lhs and sobol designs")
+    p.add_argument(
+        "--range", type=float, default=None, metavar="MM", help="offsets span +-MM [mm] (default: 10)"
+    )
     p.add_argument("--factors", default=None, help="comma-separated offset names (default: thesis' eight)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="seed of the lhs and sobol designs, an integer >= 0")
     add_convention_arg(p)
     p.add_argument(
         "--workers",
@@ -48,11 +53,13 @@ def add_parser(subparsers):
         metavar="ADDRESS",
         help="run the chunks on Dask: local:N (N worker processes here) or a scheduler, tcp://host:8786",
     )
-    p.add_argument("--format", choices=["parquet", "csv"], default="parquet")
-    p.add_argument("--out", default=None, metavar="DIR", help="default results/DESIGN")
+    p.add_argument("--format", choices=["parquet", "csv"], default="parquet", help="format of the table")
+    p.add_argument("--out", default=None, metavar="DIR", help="output directory (default: results/DESIGN)")
     p.add_argument("--resume", action="store_true", help="keep finished chunks in DIR, compute the rest")
     # the default is suspopt.studies.sweep.run.CHUNK_SIZE
-    p.add_argument("--chunk-size", type=int, default=256, help="configurations per chunk")
+    p.add_argument(
+        "--chunk-size", type=int, default=256, help="configurations per chunk, the unit of --resume"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.add_argument("--analyze", action="store_true", help="then run suspopt analyze on DIR")
     return p
@@ -83,6 +90,8 @@ def _sweep(args, figures) -> int:
     from suspopt.studies.sweep.run import DeferredInterrupts, sweep
 
     out = _out(args)
+    if args.factors is not None and not any(f.strip() for f in args.factors.split(",")):
+        raise ProblemError("--factors: no names given; leave the option out for the design's default factors")
     if args.scheduler and not args.verbose:  # Dask's own log is chatty; suspopt says what matters
         import os
 
@@ -125,6 +134,6 @@ def _sweep(args, figures) -> int:
             raise ProblemError(f"{OPTIONS[key]}:{rest}") from None
         raise
     except ChunkFailed as exc:  # only a sweep on Dask raises it: a chunk failed for good
-        print(f"error: {exc}", file=sys.stderr)
+        print(printable(f"error: {exc}"), file=sys.stderr)
         return 1
     return 0

@@ -3,8 +3,24 @@ hardpoint tolerances."""
 
 from __future__ import annotations
 
-from suspopt.cli.common import add_convention_arg, add_problem_args, output_dir, parse_offsets
+from suspopt.cli.common import (
+    add_convention_arg,
+    add_problem_args,
+    named_as_options,
+    offset_problem,
+    output_dir,
+    parse_offsets,
+)
+from suspopt.core.validate import printable
 from suspopt.errors import ProblemError, check_int
+
+# the library names its keyword arguments in its messages; the command says the options instead
+OPTIONS = {
+    "scheduler": "--scheduler",
+    "monte_carlo": "--monte-carlo",
+    "seed": "--seed",
+    "convention": "--convention",
+}
 
 
 def add_parser(subparsers):
@@ -13,10 +29,12 @@ def add_parser(subparsers):
     )
     add_problem_args(p)
     p.add_argument("--tolerances", metavar="T.toml", help="one standard deviation per coordinate [mm]")
-    p.add_argument("--monte-carlo", type=int, default=0, metavar="N", help="also N normal samples")
-    p.add_argument("--seed", type=int, default=0, help="seed of the Monte Carlo samples")
+    p.add_argument(
+        "--monte-carlo", type=int, default=0, metavar="N", help="also N normal samples (0: first order only)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the Monte Carlo samples, an integer >= 0")
     add_convention_arg(p)
-    p.add_argument("--out", default="results/tolerance", metavar="DIR")
+    p.add_argument("--out", default="results/tolerance", metavar="DIR", help="output directory")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the Monte Carlo samples on Dask: local:N or tcp://host:8786")  # fmt: skip
     return p
@@ -39,15 +57,17 @@ def run(args) -> int:
     problem = load_problem(args.problem)
     tol = load_tolerances(args.tolerances, problem.suspension)
     offsets = parse_offsets(args.offset, problem)
+    offset_problem(problem, args.offset)  # the moved points within the problem's bounds
     out = output_dir(args.out, "--out")  # every input read; the computation not yet started
     try:
-        result = tolerance(problem, tol, offsets=offsets, monte_carlo=args.monte_carlo,
-                           seed=args.seed, convention=args.convention, scheduler=args.scheduler)  # fmt: skip
+        with named_as_options(OPTIONS):
+            result = tolerance(problem, tol, offsets=offsets, monte_carlo=args.monte_carlo, seed=args.seed,
+                               convention=args.convention, scheduler=args.scheduler)  # fmt: skip
     except ModelFailure as exc:
-        print(f"FAILED: {exc}")
+        print(printable(f"FAILED: {exc}"))
         return 1
     paths = write_outputs(result, out)
-    print(f"{problem.name}  ({problem.source}), tolerances {args.tolerances}")
+    print(printable(f"{problem.name}  ({problem.source}), tolerances {args.tolerances}"))
     print(result.table())
     if result.samples is not None:
         print(f"Monte Carlo: {len(result.samples)} samples, seed {args.seed}, {result.failed_samples} failed")

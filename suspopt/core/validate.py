@@ -7,8 +7,18 @@ caller only prefixes the file.
 from __future__ import annotations
 
 import math
+import re
 
 from suspopt.errors import ProblemError
+
+# control characters (C0 but newline and tab, DEL, C1): a terminal acts on them (escape sequences
+# clear the screen or recolour it, NUL and BEL misbehave), so text read from a file never shows them raw
+_CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f]")
+
+
+def printable(text: str) -> str:
+    """``text`` with every control character shown as its escape (``\\x1b``), safe to print."""
+    return _CONTROL.sub(lambda m: repr(m.group())[1:-1], text)
 
 
 def finite(key: str, value, *, low=None, high=None, low_open=False) -> float:

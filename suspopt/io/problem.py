@@ -187,6 +187,29 @@ def _table(doc: dict, key: str, allowed=None, required=()) -> dict:
     return value
 
 
+def _check_type_of_points(hardpoints, suspension: str, named: bool) -> None:
+    """Hardpoints that are another corner type's points: say which type they are and how to name
+    it, rather than calling each point an unknown key."""
+    if not isinstance(hardpoints, dict) or not hardpoints:
+        return
+    given = set(hardpoints)
+    own = set(corners.get(suspension).points)
+    if given & own:
+        return
+    for name in corners.names():
+        if name == suspension:
+            continue
+        spec = corners.get(name)
+        if 2 * len(given & set(spec.points)) >= len(given):  # mostly its points, perhaps a typo
+            ours = corners.get(suspension).label
+            said = f"names a {ours} corner" if named else f"names no [suspension] type, read as {ours}"
+            how = "set" if named else "add"
+            raise ProblemError(
+                f"hardpoints: these are the points of a {spec.label}, but the file {said}; "
+                f'{how} [suspension] type = "{name}"'
+            )
+
+
 def problem_from_dict(doc: dict, source: str = "<memory>") -> Problem:
     """Build a :class:`Problem` from a parsed TOML document; errors name ``source``."""
     try:
@@ -209,6 +232,7 @@ def problem_from_dict(doc: dict, source: str = "<memory>") -> Problem:
         tyre_table = _table(doc, "tyre", tyres.table_keys())
         lc = _table(doc, "load_case", {"type", *case.KEYS}, case.KEYS)
         perf = _table(doc, "performance", required=_SCHEMA["performance"])
+        _check_type_of_points(doc.get("hardpoints"), suspension, "type" in _table(doc, "suspension"))
         hp_doc = _table(doc, "hardpoints", set(points), set(points))
         hardpoints = {}
         for h in points:
