@@ -4,7 +4,11 @@ with an exit code it documents (0, 1, 2 or 3) and never with a traceback; when i
 
 Generated inputs: problem files (the thesis file with keys removed, added or misspelt, values of
 the wrong type, NaN, infinities, huge and negative numbers, points moved far or onto each other,
-bytes that are not UTF-8), targets files and command lines of every command.
+bytes that are not UTF-8), targets files and command lines of every command; since issue 18 also
+the newer inputs: ``.tir`` tyre files (coefficients mutated, quoted, deleted or doubled, binary
+bytes), double-wishbone problem files, tolerances files, targets files with collapsed ranges, and
+the Python API (``load_problem``, ``read_tir``, ``load_tolerances``, ``load_targets`` on a mutated
+file raise ProblemError or work, never another exception).
 
 The example counts are modest so that the suite stays fast; ``SUSPOPT_PROPERTY_EXAMPLES=N`` runs N
 examples per property (the closing note of issue 8 quotes a run with 500). Runs are derandomised,
@@ -25,23 +29,36 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from suspopt.cli import main
+from suspopt.tyres.tir import LATERAL_MODEL_KEYS
 
 pytestmark = pytest.mark.slow  # hypothesis drives the command line many times
 
 ROOT = Path(__file__).resolve().parents[1]
 THESIS = tomllib.loads((ROOT / "problems" / "thesis_mcpherson.toml").read_text())
 TARGETS = tomllib.loads((ROOT / "problems" / "targets_example.toml").read_text())
+DW = tomllib.loads((ROOT / "problems" / "lotus_double_wishbone.toml").read_text())
+TOLERANCES = tomllib.loads((ROOT / "problems" / "tolerances_example.toml").read_text())
+BOOK_TIR = (ROOT / "suspopt" / "data" / "tyres" / "PacejkaBook_Defaults.tir").read_text()
 EXAMPLES = int(os.environ.get("SUSPOPT_PROPERTY_EXAMPLES", "25"))
 SEED = os.environ.get("SUSPOPT_PROPERTY_SEED")
 ABSURD = 1e7  # no design factor or SPP of a car is this large in its unit (mm, deg, N, N/deg)
 
-PROPERTY = settings(
-    max_examples=EXAMPLES,
-    deadline=None,
-    derandomize=SEED is None,
-    database=None,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
-)
+
+def _settings(examples: int):
+    return settings(
+        max_examples=examples,
+        deadline=None,
+        derandomize=SEED is None,
+        database=None,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+    )
+
+
+PROPERTY = _settings(EXAMPLES)
+# the properties added for issue 18 run a model per example too (a tyre curve, a tolerance
+# linearisation, a double-wishbone solve): fewer by default, as many with SUSPOPT_PROPERTY_EXAMPLES
+PROPERTY_NEW = _settings(int(os.environ.get("SUSPOPT_PROPERTY_EXAMPLES", "10")))
+PROPERTY_API = _settings(int(os.environ.get("SUSPOPT_PROPERTY_EXAMPLES", "40")))  # no model: cheap
 
 
 # ----------------------------------------------------------------------------------------------
@@ -164,6 +181,90 @@ def file_bytes(draw, base: dict):
     return text
 
 
+TIR_VALUES = st.one_of(
+    st.sampled_from(["0", "1e6", "1e-300", "-1", "1e300", "-1e300", "nan", "inf", "", "'1.3'", "'x'", "1,0",
+                     "1D-3", "[1, 2]", "-1e6", "0.0001"]),
+    st.floats(-1e5, 1e5, allow_nan=False).map(repr),
+)  # fmt: skip
+# what a key that sets a size gets: zero, the unit slips (1e6, 1e-3) and the underflow of issue 18
+SCALE_VALUES = st.sampled_from(["0", "1e6", "1e-300", "1e-3", "-1", "1e3"])
+_TIR_KEY = re.compile(r"(?m)^([A-Z_][A-Z0-9_]*)(\s*=\s*)([^$!\n]*)")
+
+
+# the keys the lateral model reads, and the ranges beside them: most mutations go there, where a bad
+# value reaches the Magic Formula (the rest of a property file is only read)
+_MODEL_KEYS = frozenset(LATERAL_MODEL_KEYS) | {"PRESMIN", "PRESMAX", "FZMIN", "FZMAX", "ALPMIN", "ALPMAX"}
+# the ones that set the size of every force or divide: nominal load, radius, pressure, speed, friction
+_SCALES = ("LFZO", "UNLOADED_RADIUS", "INFLPRES", "FNOMIN", "LMUY", "NOMPRES", "LONGVL", "PDY1", "PKY1",
+           "PCY1", "QDZ1", "PVY1", "PHY1")  # fmt: skip
+
+
+@st.composite
+def tir_text(draw):
+    """The book's property file with one to three lines mutated, sometimes with binary bytes."""
+    text = BOOK_TIR
+    for _ in range(draw(st.integers(1, 3))):
+        matches = list(_TIR_KEY.finditer(text))
+        where = draw(st.sampled_from(["scales", "model", "model", "any"]))
+        if where == "scales":
+            key = draw(st.sampled_from(_SCALES))
+            matches = [m for m in matches if m.group(1) == key] or matches
+        elif where == "model":
+            matches = [m for m in matches if m.group(1) in _MODEL_KEYS] or matches
+        m = draw(st.sampled_from(matches))
+        kind = draw(st.sampled_from(["value", "value", "value", "delete", "double", "quote"]))
+        if kind == "value":
+            values = SCALE_VALUES if where == "scales" else TIR_VALUES
+            line = f"{m.group(1)}{m.group(2)}{draw(values)}"
+        elif kind == "delete":
+            line = ""
+        elif kind == "double":
+            line = f"{m.group(0)}\n{m.group(0)}"
+        else:
+            line = f"{m.group(1)}{m.group(2)}'{m.group(3).strip()}'"
+        text = text[: m.start()] + line + text[m.end() :]
+    how = draw(st.sampled_from(["as_is", "as_is", "as_is", "bytes", "cut"]))
+    if how == "bytes":
+        data = text.encode()
+        i = draw(st.integers(0, len(data)))
+        return data[:i] + draw(st.binary(min_size=1, max_size=6)) + data[i:]
+    if how == "cut":
+        return text[: draw(st.integers(0, len(text)))]
+    return text
+
+
+@st.composite
+def targets_doc(draw):
+    """A targets file, sometimes mutated, sometimes with a range collapsed to one value or made absurd."""
+    doc = draw(mutated(TARGETS)) if draw(st.booleans()) else _copy(TARGETS)
+    table = doc.get("targets")
+    if isinstance(table, dict) and table and draw(st.booleans()):
+        name = draw(st.sampled_from(sorted(table)))
+        value = draw(st.sampled_from([700.0, 13.0, 1e300, -1e300, 0.0]))
+        table[name] = draw(st.sampled_from([{"min": value, "max": value}, {"min": value}, value,
+                                            {"value": value, "sigma_max": value}]))  # fmt: skip
+    return doc
+
+
+SIGMAS = st.one_of(
+    st.sampled_from([1e6, 1000.0, 50.5, 50.0, 1e300, -1.0, 0.0, math.nan, math.inf, "1", True]),
+    st.floats(0, 100),
+)
+
+
+@st.composite
+def tolerances_doc(draw):
+    """A tolerances file, sometimes mutated, with one to three standard deviations drawn: from a
+    plausible tenth of a millimetre to a unit slip of a kilometre."""
+    doc = draw(mutated(TOLERANCES)) if draw(st.booleans()) else _copy(TOLERANCES)
+    table = doc.get("tolerances")
+    if isinstance(table, dict):
+        keys = ["default_sigma_mm", "h3", "h4_dz_mm", "lower_ball_joint", "h9", "wheel_centre_dx_mm"]
+        for _ in range(draw(st.integers(1, 3))):
+            table[draw(st.sampled_from(keys))] = draw(SIGMAS)
+    return doc
+
+
 # ----------------------------------------------------------------------------------------------
 # the invariant
 
@@ -226,6 +327,116 @@ def test_any_targets_file_gives_a_documented_exit(data, tmp_path_factory, capsys
                 assert math.isfinite(value) and abs(value) < ABSURD, report["achieved"]
 
 
+@PROPERTY_NEW
+@given(data=tir_text())
+def test_any_tyre_file_gives_a_documented_exit(data, tmp_path_factory, capsys):
+    tmp = tmp_path_factory.mktemp("tir")
+    path = _write(tmp, "tyre.tir", data)
+    code, out, err = run(["tyre", path, "--fz", "2000,4000", "--slip=-10:10:5", "--camber=0,3",
+                          "--out", tmp / "o"], capsys, allowed=(0, 1, 2))  # fmt: skip
+    assert "\x1b" not in err and "\x00" not in err  # bytes of the file are shown escaped
+    if code == 0:
+        import pandas as pd
+
+        df = pd.read_csv(tmp / "o" / "tyre.csv")
+        for value in df[["fy_N", "mz_Nm"]].to_numpy().ravel():
+            assert math.isfinite(value) and abs(value) < ABSURD, df
+    else:
+        assert not (tmp / "o" / "tyre.csv").exists()
+
+
+@PROPERTY_NEW
+@given(data=file_bytes(DW))
+def test_any_double_wishbone_file_gives_a_documented_exit(data, tmp_path_factory, capsys):
+    path = _write(tmp_path_factory.mktemp("dw"), "problem.toml", data)
+    code, out, _ = run(["evaluate", path, "--json"], capsys, allowed=(0, 1, 2))
+    if code in (0, 1):
+        result = json.loads(out)
+        assert result["converged"] is (code == 0)
+        for value in _numbers({"f": result["design_factors"], "p": result["performance"]}):
+            assert math.isfinite(value) and abs(value) < ABSURD, result
+
+
+@PROPERTY_NEW
+@given(
+    doc=tolerances_doc(), problem=st.sampled_from([None, ROOT / "problems" / "lotus_double_wishbone.toml"])
+)
+def test_any_tolerances_file_gives_a_documented_exit(doc, problem, tmp_path_factory, capsys):
+    tmp = tmp_path_factory.mktemp("tol")
+    path = _write(tmp, "tolerances.toml", to_toml(doc))
+    argv = ["tolerance", *([problem] if problem else []), "--tolerances", path, "--out", tmp / "o"]
+    code, _, _ = run(argv, capsys, allowed=(0, 1, 2))
+    if code == 0:
+        report = json.loads((tmp / "o" / "tolerance.json").read_text())
+        for value in _numbers({"n": report["nominal"], "s": report["first_order"]}):
+            assert math.isfinite(value) and abs(value) < ABSURD, report["first_order"]
+
+
+@PROPERTY
+@given(doc=targets_doc())
+def test_any_targets_document_gives_a_documented_exit(doc, tmp_path_factory, capsys):
+    tmp = tmp_path_factory.mktemp("tg")
+    path = _write(tmp, "targets.toml", to_toml(doc))
+    code, _, _ = run(["inverse", "--targets", path, "--starts", "1", "--out", tmp / "out"], capsys)
+    if code in (0, 1, 3):
+        report = json.loads((tmp / "out" / "inverse.json").read_text())
+        if report["status"] != "failed":
+            for value in _numbers(report["achieved"]):
+                assert math.isfinite(value) and abs(value) < ABSURD, report["achieved"]
+
+
+@PROPERTY_API
+@given(
+    kind=st.sampled_from(["problem", "dw", "tir", "tolerances", "targets"]),
+    data=st.data(),
+)
+def test_the_python_api_raises_problem_error_or_works(kind, data, tmp_path_factory):
+    import suspopt
+
+    tmp = tmp_path_factory.mktemp("api")
+    if kind == "tir":
+        path = _write(tmp, "t.tir", data.draw(tir_text()))
+    else:
+        base = {"problem": THESIS, "dw": DW, "tolerances": TOLERANCES, "targets": TARGETS}[kind]
+        path = _write(tmp, "f.toml", data.draw(file_bytes(base)))
+    load = {
+        "problem": suspopt.load_problem, "dw": suspopt.load_problem, "tir": suspopt.read_tir,
+        "tolerances": suspopt.load_tolerances, "targets": suspopt.load_targets,
+    }[kind]  # fmt: skip
+    try:
+        load(path)
+    except suspopt.ProblemError as exc:
+        assert str(exc), kind  # any other exception fails the test as it stands
+
+
+@PROPERTY_NEW
+@given(
+    argv=st.one_of(
+        st.tuples(
+            st.just("tolerance"),
+            st.sampled_from(["-1", "0", "7", "x", str(2**70)]),
+            st.sampled_from(["3", "0", "1", "2", "-3", str(10**7)]),
+        ).map(lambda t: [t[0], "--tolerances", ROOT / "problems" / "tolerances_example.toml",
+                         "--seed", t[1], "--monte-carlo", t[2]]),
+        st.tuples(
+            st.sampled_from(["--fz", "--slip", "--camber"]),
+            st.sampled_from(["1e30", "-8:8:1", "0:90:1", "-1e9", "1,1,1", "4000,nan", "0:1:0", "[0, 1]"]),
+        ).map(lambda t: ["tyre", "PacejkaBook_Defaults", t[0], t[1]]),
+        st.sampled_from(["max_rack_force_N,max_rack_force_N", ",", "kpi_deg,,kpi_deg", " "]).map(
+            lambda names: ["analyze", ROOT / "problems", f"--responses={names}"]
+        ),
+    )
+)  # fmt: skip
+def test_any_seed_count_or_list_option_gives_a_documented_exit(argv, tmp_path_factory, capsys):
+    tmp = tmp_path_factory.mktemp("opt")
+    code, out, err = run([*argv, "--out", tmp / "o"], capsys)
+    if argv[0] == "tyre" and code == 0:
+        import pandas as pd
+
+        for value in pd.read_csv(tmp / "o" / "tyre.csv")[["fy_N", "mz_Nm"]].to_numpy().ravel():
+            assert math.isfinite(value) and abs(value) < ABSURD
+
+
 NUMBER_TEXT = st.one_of(
     st.sampled_from(["nan", "inf", "-inf", "-1", "0", "1e9", "abc", "", "1e-300", "3", "-0"]),
     st.integers(-5, 40).map(str),
@@ -242,7 +453,11 @@ OFFSET = st.builds(
 @st.composite
 def command_line(draw, tmp: Path):
     """A command of suspopt with random options; sizes kept small so that a valid run is quick."""
-    command = draw(st.sampled_from(["evaluate", "kinematics", "sweep", "inverse", "analyze", "bogus"]))
+    command = draw(
+        st.sampled_from(
+            ["evaluate", "kinematics", "sweep", "inverse", "analyze", "tyre", "tolerance", "bogus"]
+        )
+    )
     argv = [command]
     if command == "evaluate":
         for _ in range(draw(st.integers(0, 3))):
@@ -279,6 +494,22 @@ def command_line(draw, tmp: Path):
     elif command == "analyze":
         argv += [draw(st.sampled_from([tmp, tmp / "nothing", ROOT / "problems"]))]
         argv += ["--degree", draw(st.sampled_from(["-1", "0", "1", "9", "x"]))]
+        names = ["max_rack_force_N,max_rack_force_N", "kpi_deg", ",,", "x", "max_rack_force_N,,kpi_deg"]
+        argv += [f"--responses={draw(st.sampled_from(names))}", f"--factors={draw(st.sampled_from(names))}"]
+    elif command == "tyre":
+        argv += [draw(st.sampled_from(["PacejkaBook_Defaults", ROOT / "problems", tmp / "none.tir"]))]
+        argv += [f"--fz={draw(st.sampled_from(['4000', '1e30', '-1', '0', 'x', '2000,4000', 'nan']))}"]
+        argv += [f"--slip={draw(st.sampled_from(['-8:8:4', '0', '1:0:1', '95', '[1, 2]', '0:1e9:1e-9']))}"]
+        argv += [f"--camber={draw(st.sampled_from(['0', '1e9', '-3,3', '']))}"]
+        argv += draw(
+            st.sampled_from([[], ["--pressure", "1e-300"], ["--pressure", "200000"], ["--pressure", "x"]])
+        )
+        argv += ["--out", tmp / "tyre"]
+    elif command == "tolerance":
+        argv += ["--tolerances", draw(st.sampled_from([ROOT / "problems" / "tolerances_example.toml", tmp]))]
+        argv += ["--seed", draw(st.sampled_from(["-1", "0", "x", "1e20"]))]
+        argv += ["--monte-carlo", draw(st.sampled_from(["-1", "0", "1", "3", "x"]))]
+        argv += ["--out", tmp / "tol"]
     return argv
 
 
@@ -298,7 +529,7 @@ def test_any_command_line_gives_a_documented_exit(data, tmp_path_factory, capsys
 
 def test_the_toml_writer_round_trips():
     # the generator is only as good as its TOML: the unmutated documents must read back equal
-    for doc in (THESIS, TARGETS):
+    for doc in (THESIS, TARGETS, DW, TOLERANCES):
         assert tomllib.loads(to_toml(doc)) == doc
 
 
