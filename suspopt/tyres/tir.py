@@ -15,8 +15,10 @@ Anything else is a :class:`~suspopt.errors.ProblemError` whose message names the
 number and the key: a line that is neither a header, a comment, an assignment nor a table row; a
 key given twice (in one section, or as a number in two sections); an unquoted value that is not a
 finite number (outside ``[MDI_HEADER]``, ``[UNITS]`` and ``[MODEL]``, where names such as
-``PROPERTY_FILE_FORMAT`` live); an unknown unit; a FITTYP other than 61 or 62; a TYRESIDE that is
-not LEFT or RIGHT; a coefficient of the lateral model missing.
+``PROPERTY_FILE_FORMAT`` live); a coefficient in quotes (named as a string, not as missing); an
+unknown unit; a FITTYP other than 61 or 62; a TYRESIDE that is not LEFT or RIGHT; a coefficient
+of the lateral model missing; a value no tyre has (:data:`PLAUSIBLE`, the scaling factors'
+SCALING_RANGE, COEFFICIENT_LIMIT).
 
 Units
 -----
