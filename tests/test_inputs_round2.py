@@ -267,6 +267,7 @@ def test_a_double_wishbone_without_its_type_is_told_which_type_it_is(tmp_path, c
         (["tolerance", "--tolerances", str(TOLERANCES), "--monte-carlo", "4", "--scheduler", "nowhere"],
          "error: --scheduler: "),
         (["sweep", "--factors", "", "--quiet"], "error: --factors: no names given"),
+        (["sweep", "--range", "1e9", "--quiet"], "error: --range: +-1e+09 mm is beyond +-50 mm"),
         (["pareto", "--objectives", "max_rack_force_N:min,kpi_deg:max", "--cloud", "99999999"],
          "error: --cloud: must be an integer in 0..100000"),
         (["inverse", "--targets", str(ROOT / "problems" / "targets_example.toml"), "--starts", "99999999"],

@@ -20,6 +20,7 @@ from suspopt.errors import ChunkFailed, ProblemError
 # suspopt.studies.designs.DESIGNS, written out: that module loads numpy and pandas
 # (tests/test_cli_defaults.py checks that the two agree, and the defaults with the library's)
 DESIGNS = ("thesis512", "factorial", "lhs", "sobol")
+MAX_RANGE_MM = 50.0  # as targets.py holds a design space: beyond it the offsets leave the model's validity
 # the library names its keyword arguments in its messages; the command says the options instead
 OPTIONS = {"design": "--design", "factors": "--factors", "levels": "--levels", "samples": "--samples",
            "range_mm": "--range", "seed": "--seed", "convention": "--convention", "workers": "--workers",
@@ -90,6 +91,11 @@ def _sweep(args, figures) -> int:
     from suspopt.studies.sweep.run import DeferredInterrupts, sweep
 
     out = _out(args)
+    if args.range is not None and args.range > MAX_RANGE_MM:  # NaN and <= 0: the library's message
+        raise ProblemError(
+            f"--range: +-{args.range:g} mm is beyond +-{MAX_RANGE_MM:g} mm, where the model is no longer "
+            "valid (an inverse design's space is held to the same)"
+        )
     if args.factors is not None and not any(f.strip() for f in args.factors.split(",")):
         raise ProblemError("--factors: no names given; leave the option out for the design's default factors")
     if args.scheduler and not args.verbose:  # Dask's own log is chatty; suspopt says what matters
