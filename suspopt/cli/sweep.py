@@ -13,12 +13,14 @@ import sys
 from pathlib import Path
 
 from suspopt.cli.analyze import analyze_dir
-from suspopt.cli.common import add_convention_arg, add_problem_args, parse_offsets
+from suspopt.cli.common import add_convention_arg, add_problem_args, offset_problem
+from suspopt.core.validate import printable
 from suspopt.errors import ChunkFailed, ProblemError
 
 # suspopt.studies.designs.DESIGNS, written out: that module loads numpy and pandas
 # (tests/test_cli_defaults.py checks that the two agree, and the defaults with the library's)
 DESIGNS = ("thesis512", "factorial", "lhs", "sobol")
+MAX_RANGE_MM = 50.0  # as targets.py holds a design space: beyond it the offsets leave the model's validity
 # the library names its keyword arguments in its messages; the command says the options instead
 OPTIONS = {"design": "--design", "factors": "--factors", "levels": "--levels", "samples": "--samples",
            "range_mm": "--range", "seed": "--seed", "convention": "--convention", "workers": "--workers",
@@ -29,12 +31,16 @@ OPTIONS = {"design": "--design", "factors": "--factors", "levels": "--levels", "
 def add_parser(subparsers):
     p = subparsers.add_parser("sweep", help="design of experiments over hardpoint offsets, to disk")
     add_problem_args(p)
-    p.add_argument("--design", choices=DESIGNS, default=DESIGNS[0])
-    p.add_argument("--levels", type=int, default=3, help="factorial levels per factor")
-    p.add_argument("--samples", type=int, default=512, help="configurations of lhs and sobol")
-    p.add_argument("--range", type=float, default=None, metavar="MM", help="offsets span +-MM (default 10)")
+    p.add_argument("--design", choices=DESIGNS, default=DESIGNS[0],
+                   help="the design of experiments: the thesis' 512, a full factorial, a Latin hypercube "
+                        "or a Sobol sequence")  # fmt: skip
+    p.add_argument("--levels", type=int, default=3, help="levels per factor of the factorial design")
+    p.add_argument("--samples", type=int, default=512, help="configurations of the lhs and sobol designs")
+    p.add_argument(
+        "--range", type=float, default=None, metavar="MM", help="offsets span +-MM [mm] (default: 10)"
+    )
     p.add_argument("--factors", default=None, help="comma-separated offset names (default: thesis' eight)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="seed of the lhs and sobol designs, an integer >= 0")
     add_convention_arg(p)
     p.add_argument(
         "--workers",
@@ -48,11 +54,13 @@ def add_parser(subparsers):
         metavar="ADDRESS",
         help="run the chunks on Dask: local:N (N worker processes here) or a scheduler, tcp://host:8786",
     )
-    p.add_argument("--format", choices=["parquet", "csv"], default="parquet")
-    p.add_argument("--out", default=None, metavar="DIR", help="default results/DESIGN")
+    p.add_argument("--format", choices=["parquet", "csv"], default="parquet", help="format of the table")
+    p.add_argument("--out", default=None, metavar="DIR", help="output directory (default: results/DESIGN)")
     p.add_argument("--resume", action="store_true", help="keep finished chunks in DIR, compute the rest")
     # the default is suspopt.studies.sweep.run.CHUNK_SIZE
-    p.add_argument("--chunk-size", type=int, default=256, help="configurations per chunk")
+    p.add_argument(
+        "--chunk-size", type=int, default=256, help="configurations per chunk, the unit of --resume"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.add_argument("--analyze", action="store_true", help="then run suspopt analyze on DIR")
     return p
@@ -99,11 +107,18 @@ def _sweep(args, figures) -> int:
     from suspopt.studies.sweep.run import DeferredInterrupts, sweep
 
     out = _out(args)
+    if args.range is not None and args.range > MAX_RANGE_MM:  # NaN and <= 0: the library's message
+        raise ProblemError(
+            f"--range: +-{args.range:g} mm is beyond +-{MAX_RANGE_MM:g} mm, where the model is no longer "
+            "valid (an inverse design's space is held to the same)"
+        )
+    if args.factors is not None and not any(f.strip() for f in args.factors.split(",")):
+        raise ProblemError("--factors: no names given; leave the option out for the design's default factors")
     if args.scheduler and not args.verbose:  # Dask's own log is chatty; suspopt says what matters
         _quiet_dask()
     try:
         with DeferredInterrupts():  # no signal may land inside a CasADi call
-            problem = load_problem(args.problem).with_offsets(parse_offsets(args.offset))
+            problem = offset_problem(load_problem(args.problem), args.offset)
             df = sweep(
                 problem, args.design, factors=args.factors, levels=args.levels, samples=args.samples,
                 range_mm=args.range, seed=args.seed, convention=args.convention, workers=args.workers,
@@ -139,6 +154,6 @@ def _sweep(args, figures) -> int:
             raise ProblemError(f"{OPTIONS[key]}:{rest}") from None
         raise
     except ChunkFailed as exc:  # only a sweep on Dask raises it: a chunk failed for good
-        print(f"error: {exc}", file=sys.stderr)
+        print(printable(f"error: {exc}"), file=sys.stderr)
         return 1
     return 0
