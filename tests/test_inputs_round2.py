@@ -110,7 +110,7 @@ def test_the_tyre_command_takes_a_shipped_tyre_by_name(tmp_path, capsys, monkeyp
 def test_an_absolute_tyre_path_never_falls_back_to_a_shipped_tyre(tmp_path, capsys):
     absent = tmp_path / "PacejkaBook_Defaults.tir"
     assert main(["tyre", str(absent), "--out", str(tmp_path / "o")]) == 2
-    assert capsys.readouterr().err == f"error: {absent}: no such file\n"
+    assert capsys.readouterr().err == f"error: {absent}: no such file (an absolute path is used as it is)\n"
 
 
 def test_a_tyre_giving_no_plausible_force_is_reported_failed_not_written(tmp_path, capsys):

@@ -181,8 +181,11 @@ def test_a_scheduler_that_dies_mid_sweep_is_exit_1_in_one_line(tmp_path):
     assert sweep.returncode == 1, err  # before: 2, "bad input", after pages of Dask tracebacks
     assert "Traceback" not in err, err
     lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error: the Dask cluster at ")
-    assert "chunks are finished and kept: rerun with --resume" in lines[0]
+    # the error is the last line; before it there may be the client's own one-line notes of a
+    # result that was lost while the scheduler went down ("chunk 2: ... it runs again")
+    assert lines[-1].startswith("error: the Dask cluster at ")
+    assert "chunks are finished and kept: rerun with --resume" in lines[-1]
+    assert all(line.startswith("chunk ") and line.endswith("it runs again") for line in lines[:-1]), err
     kept = len(list((out / "chunks").glob("rows_*.parquet")))
     assert kept >= 2 and (out / "plan.json").exists() and not (out / "manifest.json").exists()
 
