@@ -7,13 +7,14 @@ For each checkout (default: this one and ``--base``), fresh processes of
 - ``thesis512``: ``python -m suspopt sweep`` into a temporary directory (tables and figures);
 
 are timed from outside, the checkouts and commands taking turns round robin so that a change of
-load on a shared machine falls on both alike. Prints the median wall time of each and the ratio.
+load on a shared machine falls on both alike. Prints the median wall and CPU time of each and the ratios.
 
     python benchmarks/bench_ab.py --base ../base [--repeats 9]
 """
 
 import argparse
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -30,18 +31,23 @@ COMMANDS = {
 }
 
 
-def run(checkout: Path, label: str, scratch: Path) -> float:
+def _cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def run(checkout: Path, label: str, scratch: Path) -> tuple[float, float]:
     env = dict(os.environ, PYTHONPATH=str(checkout))
     cmd = [sys.executable, *COMMANDS[label]]
     if label == "thesis512":
         out = scratch / f"{checkout.name}-{time.monotonic_ns()}"
         cmd.append(str(out))
-    t = time.perf_counter()
+    t, c = time.perf_counter(), _cpu()
     subprocess.run(cmd, check=True, env=env, cwd=checkout, stdout=subprocess.DEVNULL)
-    wall = time.perf_counter() - t
+    wall, cpu = time.perf_counter() - t, _cpu() - c
     if label == "thesis512":
         shutil.rmtree(out, ignore_errors=True)
-    return wall
+    return wall, cpu
 
 
 def main():
@@ -59,11 +65,13 @@ def main():
             for lb in COMMANDS:
                 for c, path in checkouts.items():
                     times[c, lb].append(run(path, lb, Path(scratch)))
-    print(f"median wall time of {args.repeats} runs each, taken in turn [s]")
-    print(f"{'command':<12}{'base':>10}{'this':>10}{'this/base':>11}")
+    print(f"medians of {args.repeats} runs each, taken in turn [s]; CPU = user + system of the process")
+    head = ("command", "base wall", "this wall", "ratio", "base CPU", "this CPU", "ratio")
+    print("".join(f"{h:>10}" if i else f"{h:<12}" for i, h in enumerate(head)))
     for lb in COMMANDS:
-        b, t = statistics.median(times["base", lb]), statistics.median(times["this", lb])
-        print(f"{lb:<12}{b:>10.3f}{t:>10.3f}{t / b:>11.3f}")
+        bw, tw = (statistics.median(r[0] for r in times[c, lb]) for c in ("base", "this"))
+        bc, tc = (statistics.median(r[1] for r in times[c, lb]) for c in ("base", "this"))
+        print(f"{lb:<12}{bw:>10.3f}{tw:>10.3f}{tw / bw:>10.3f}{bc:>10.3f}{tc:>10.3f}{tc / bc:>10.3f}")
 
 
 if __name__ == "__main__":

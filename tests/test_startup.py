@@ -84,3 +84,21 @@ print(len(paths))
     for p in tmp_path.glob("*.png"):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(list(tmp_path.glob("*.png"))) == 3
+
+
+def test_the_common_path_scans_no_installed_packages_for_plugins():
+    """Entry points cost a scan of every installed package (about 25 ms): loading the thesis
+    problem, evaluating it and making its design must find the built-in members without one."""
+    code = """
+import importlib.metadata as md
+calls = []
+real = md.entry_points
+md.entry_points = lambda **k: calls.append(k) or real(**k)
+import suspopt
+from suspopt.studies.designs import thesis512
+suspopt.evaluate(suspopt.load_problem())
+suspopt.evaluate(suspopt.load_problem("problems/lotus_double_wishbone.toml"), {"wheel_centre_dx_mm": 1.0})
+thesis512()
+print(len(calls))
+"""
+    assert loaded_after(code)["printed"] == ["0"]

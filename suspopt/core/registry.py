@@ -9,9 +9,22 @@ run time. An unknown name is a :class:`~suspopt.errors.ProblemError` that lists 
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import cache
 from importlib import import_module
 
 from suspopt.errors import ProblemError
+
+
+@cache
+def _entry_points() -> dict:
+    """Every installed package's suspopt entry points by group: one scan per process (about
+    25 ms), made only when a name is not a built-in one or every member is asked for."""
+    from importlib.metadata import entry_points
+
+    return {
+        group: {e.name: e.value for e in entry_points(group=group)}
+        for group in ("suspopt.corners", "suspopt.tyres", "suspopt.loadcases")
+    }
 
 
 class Registry:
@@ -28,11 +41,8 @@ class Registry:
 
     def _plugin_paths(self) -> dict:
         if self._plugins is None:
-            from importlib.metadata import entry_points
-
-            self._plugins = {
-                e.name: e.value for e in entry_points(group=self.group) if e.name not in self.builtin
-            }
+            found = _entry_points().get(self.group, {})
+            self._plugins = {name: path for name, path in found.items() if name not in self.builtin}
         return self._plugins
 
     def names(self) -> tuple[str, ...]:
@@ -66,3 +76,15 @@ class Registry:
     def every(self) -> tuple:
         """Every known member (imports them all)."""
         return tuple(self.get(name) for name in self.names())
+
+    def builtins(self) -> tuple:
+        """The built-in members and those registered at run time: no scan of installed packages."""
+        return tuple(self.get(name) for name in dict.fromkeys((*self.builtin, *self._loaded)))
+
+    def find(self, accepts: Callable):
+        """The first member that ``accepts``: the built-in ones first, plug-ins only when none
+        of those does (so the common case scans no installed packages); None if none does."""
+        for member in self.builtins():
+            if accepts(member):
+                return member
+        return next((member for member in self.every() if accepts(member)), None)

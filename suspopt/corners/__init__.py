@@ -18,14 +18,15 @@ DEFAULT = "mcpherson"  # a problem file without [suspension] type is the thesis'
 
 REGISTRY = Registry("suspopt.corners", BUILTIN, lambda spec: spec.name, "suspension.type")
 names, get, register, every = REGISTRY.names, REGISTRY.get, REGISTRY.register, REGISTRY.every
+find = REGISTRY.find
 
 
 def type_of_points(point_names) -> str:
     """The name of the corner type whose points these are (by the first name)."""
     first = next(iter(point_names))
-    for spec in every():
-        if first in spec.points:
-            return spec.name
+    spec = find(lambda s: first in s.points)
+    if spec is not None:
+        return spec.name
     raise ProblemError(
         f"hardpoints: {first!r} is a point of no corner type (known: "
         + "; ".join(f"{s.name}: {', '.join(s.points)}" for s in every())

@@ -44,7 +44,8 @@ _OFFSET = re.compile(r"^([a-z0-9_]+?)_d([xyz])_mm$")
 
 def type_of_point(point: str) -> str | None:
     """The corner type that has a point of this name (None if none has)."""
-    return next((s.name for s in corners.every() if point in s.points), None)
+    spec = corners.find(lambda s: point in s.points)
+    return None if spec is None else spec.name
 
 
 def offsets_of(suspension: str) -> tuple[str, ...]:

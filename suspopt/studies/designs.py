@@ -33,12 +33,11 @@ MAX_ROWS = 5_000_000
 def thesis512(factors=THESIS_FACTORS, range_mm: float = 10.0) -> pd.DataFrame:
     """The thesis' design; on a double wishbone the same design over the analogous eight offsets
     (each thesis factor's place taken by its analogue in the type's ``default_factors``)."""
-    defaults = [spec.default_factors for spec in corners.every()]
-    kinds = [default for default in defaults if tuple(factors) == default]
-    if not kinds:
-        allowed = " or ".join(",".join(f) for f in defaults)
+    spec = corners.find(lambda s: tuple(factors) == s.default_factors)
+    if spec is None:
+        allowed = " or ".join(",".join(s.default_factors) for s in corners.every())
         raise ProblemError(f"factors: thesis512 moves exactly {allowed}, got {','.join(factors)}")
-    analogue = dict(zip(THESIS_FACTORS, kinds[0], strict=True))
+    analogue = dict(zip(THESIS_FACTORS, spec.default_factors, strict=True))
     loop_order = tuple(analogue[f] for f in ("h8_dx_mm", "h8_dy_mm", "h4_dx_mm", "h4_dy_mm", "h4_dz_mm",
                                              "h3_dx_mm", "h3_dy_mm", "h3_dz_mm"))  # fmt: skip
     rows = []

@@ -18,9 +18,13 @@ REGISTRY = Registry("suspopt.tyres", BUILTIN, lambda model: model.kind, "tyre.mo
 names, get, register, every = REGISTRY.names, REGISTRY.get, REGISTRY.register, REGISTRY.every
 
 
-def table_keys() -> set:
-    """Every key a ``[tyre]`` table may hold, over all known models."""
-    return {"model"}.union(*(model.keys for model in every()))
+def table_keys(table: dict | None = None) -> set:
+    """Every key a ``[tyre]`` table may hold: over the built-in models, and over every installed
+    model when ``table`` holds a key none of those knows."""
+    keys = {"model"}.union(*(model.keys for model in REGISTRY.builtins()))
+    if table is None or not set(table) <= keys:
+        keys = keys.union(*(model.keys for model in every()))
+    return keys
 
 
 def from_toml(table: dict, source: str):

@@ -39,14 +39,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
 from suspopt.core.validate import finite
 from suspopt.errors import ProblemError
 from suspopt.tyres.base import TyreModel, magic
-from suspopt.tyres.tir import TyreFile
+
+if TYPE_CHECKING:  # the reader is imported where a file is read, not by every problem
+    from suspopt.tyres.tir import TyreFile
 
 EPSILON = 1e-6  # MF-Tyre's guard against division by zero (MFeval: epsilon = 1e-6)
 
