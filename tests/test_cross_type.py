@@ -212,3 +212,12 @@ def test_several_directories_need_out_and_a_low_degree(two_sweeps, capsys):
     assert "--degree: across suspension types the models are of degree 1 to 2" in capsys.readouterr().err
     assert main(["analyze", str(mp), str(mp / "none"), "--out", str(mp / "x")]) == 2
     assert "none: no sweep.parquet or sweep.csv" in capsys.readouterr().err
+
+
+def test_the_same_sweep_twice_gets_no_verdict():
+    """Issue 18: one sweep given under two labels compared itself with itself and got a verdict."""
+    from suspopt.errors import ProblemError
+
+    a = population(200, 0.0)
+    with pytest.raises(ProblemError, match="are the same sweep"):
+        cross_type({"mcpherson": a, "mcpherson (copy)": a.copy()}, responses=["max_rack_force_N"])

@@ -76,6 +76,19 @@ def test_a_constant_factor_is_left_out_with_a_sentence(tmp_path):
     _no_nonsense(md)
 
 
+def test_a_quantity_held_at_zero_with_round_off_is_constant_not_a_factor():
+    """Issue 18: a camber held at 0 by construction (a double wishbone whose spindle follows the
+    wheel centre) scatters by 1e-15 deg; it correlates with nothing and is no factor."""
+    df = synthetic_table()
+    noise = np.random.default_rng(3).normal(0.0, 1.6e-15, len(df))
+    df["castor_deg"] = noise
+    a = analyze(df, degree=1)
+    assert set(a.constant) == {"castor_deg"} and abs(a.constant["castor_deg"]) < 1e-14
+    assert "castor_deg" not in a.factors and "castor_deg" not in a.pearson.columns
+    df["castor_deg"] = 1e-6 * np.arange(len(df))  # a real, if small, variation stays a factor
+    assert "castor_deg" in analyze(df, degree=1).factors
+
+
 def test_nothing_varies_is_one_clear_error():
     df = synthetic_table()
     for f in ("castor_deg", "kpi_deg", "castor_trail_mm", "scrub_radius_mm", "kingpin_offset_wc_mm",
@@ -128,6 +141,12 @@ def test_aliased_factors_show_vifs_as_above_the_limit(tmp_path):
     assert "scrub_radius_mm and kingpin_offset_wc_mm are each a fixed linear function" in md
     assert "| >1e12 |" in md or "| >1e12" in md
     _no_nonsense(md)
+    # issue 18: no CSV holds inf; an aliased VIF is empty there and marked in its own column
+    tables = [tmp_path / "models.csv", tmp_path / "castor_levels.csv", *(tmp_path / "models").glob("*.csv")]
+    for path in tables:
+        assert "inf" not in path.read_text().lower(), path
+    levels = pd.read_csv(tmp_path / "castor_levels.csv")
+    assert levels["max_vif_aliased"].all() and levels["max_vif"].isna().all()
 
 
 # ----------------------------------------------------------------------------------------------

@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from suspopt.figures import analysis as figures
 from suspopt.report.cross_type import write_cross_type_report
@@ -45,14 +46,25 @@ def write_report(a, out_dir, source: str = "") -> dict:
     return figs
 
 
+def _finite_vifs(t: pd.DataFrame) -> pd.DataFrame:
+    """A table for CSV with no ``inf``: an infinite VIF (an aliased term, or one whose VIF is
+    meaningless beyond VIF_LIMIT) is written empty and marked in a ``..._aliased`` column."""
+    t = t.copy()
+    for col in [c for c in t.columns if c in ("vif", "max_vif")]:
+        values = t[col].to_numpy(float)
+        t[f"{col}_aliased"] = np.isinf(values)
+        t[col] = np.where(np.isinf(values), np.nan, values)
+    return t
+
+
 def _write_tables(a, out: Path) -> None:
     (out / "models").mkdir(exist_ok=True)
     a.pearson.to_csv(out / "pearson.csv")
-    a.models.to_csv(out / "models.csv")
+    _finite_vifs(a.models).to_csv(out / "models.csv")
     for resp, t in a.model_tables.items():
-        t.to_csv(out / "models" / f"{resp}.csv")
+        _finite_vifs(t).to_csv(out / "models" / f"{resp}.csv")
     a.castor_trail.to_csv(out / "castor_trail.csv")
-    a.castor_levels.to_csv(out / "castor_levels.csv", index=False)
+    _finite_vifs(a.castor_levels).to_csv(out / "castor_levels.csv", index=False)
     for name in ("local", "sobol", "extended"):
         t = getattr(a, name)
         if t is not None:

@@ -227,6 +227,23 @@ def _verdicts(t: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _refuse_twins(tables: dict) -> None:
+    """Two populations that are the same rows (one sweep given twice) compare nothing with
+    anything: their verdict would say the relation carries over perfectly. Refused."""
+    labels = list(tables)
+    for i, a in enumerate(labels):
+        for b in labels[i + 1 :]:
+            ta, tb = tables[a], tables[b]
+            shared = [c for c in ta.columns if c in tb.columns and c != "config_id"]
+            if len(ta) == len(tb) and shared and ta[shared].reset_index(drop=True).equals(
+                tb[shared].reset_index(drop=True)
+            ):
+                raise ProblemError(
+                    f"the populations {a!r} and {b!r} are the same sweep (every row equal): a "
+                    "cross-type study needs sweeps of different corners or problems"
+                )
+
+
 def cross_type(
     tables: dict,
     *,
@@ -306,6 +323,7 @@ def cross_type(
         ok.insert(0, TYPE_COLUMN, lb)
         n_rows[lb], n_failed[lb] = len(df), int((~converged).sum())
         parts.append(ok)
+    _refuse_twins(tables)
     data = pd.concat(parts, ignore_index=True)
     for name in dict.fromkeys([*factors, *extra, *responses]):
         flat = [lb for lb in labels if is_constant(data.loc[data[TYPE_COLUMN] == lb, name])]

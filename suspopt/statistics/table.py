@@ -24,6 +24,9 @@ MIN_ROWS = 10  # converged rows an analysis needs
 # A column whose spread is below this fraction of its magnitude does not vary: a quantity no offset
 # moves differs between rows by round-off only (about 1e-15 relative).
 CONSTANT_SPREAD = 1e-9
+# ... nor does one that stays within this many of its units (deg, mm, N, ...) of zero: a camber
+# held at 0 by construction scatters by about 1e-15 deg, relative to nothing
+CONSTANT_SPREAD_ABS = 1e-9
 
 
 def chosen_names(names, default, keyword: str) -> list:
@@ -54,10 +57,11 @@ def check_apart(responses, factors) -> None:
 
 
 def is_constant(values) -> bool:
-    """True when the values do not vary beyond round-off (see CONSTANT_SPREAD)."""
+    """True when the values do not vary beyond round-off (CONSTANT_SPREAD relative to their size,
+    or CONSTANT_SPREAD_ABS of their unit where they sit at zero)."""
     v = np.asarray(values, dtype=float)
     spread = float(v.max() - v.min())
-    return spread <= CONSTANT_SPREAD * float(np.abs(v).max())
+    return spread <= max(CONSTANT_SPREAD * float(np.abs(v).max()), CONSTANT_SPREAD_ABS)
 
 
 def thesis_design_range(df: pd.DataFrame) -> float | None:
