@@ -159,3 +159,24 @@ def test_a_targets_file_on_a_double_wishbone_takes_its_design_space():
     named = targets_from_dict({"targets": {"kpi_deg": {"min": 5.0}}, "design_space": {"h3_dx_mm": [-5, 5]}})
     with pytest.raises(ProblemError, match="h3"):  # a McPherson point named on purpose is refused
         front_targets(dw, named)
+
+
+def test_a_dominated_point_is_not_on_the_front():
+    """Issue 18: an epsilon-constraint solve stuck at a local optimum was flagged as on the front
+    although another point beat it in both objectives. Three points by hand: (min f, max g)."""
+    from types import SimpleNamespace
+
+    from suspopt.studies.optimise.pareto import Objective, flag_dominated
+
+    front = SimpleNamespace(objectives=(Objective("f", "min"), Objective("g", "max")), scales=(10.0, 2.0))
+    rows = [
+        {"point": 0, "f": 1.0, "g": 1.0, "on_front": True, "reason": ""},
+        {"point": 1, "f": 2.0, "g": 3.0, "on_front": True, "reason": ""},
+        {"point": 2, "f": 2.5, "g": 2.0, "on_front": True, "reason": ""},  # worse than 1 in both
+        {"point": 3, "f": 2.0, "g": 3.0 - 1e-12, "on_front": True, "reason": ""},  # a tie with 1
+        {"point": 4, "f": 0.5, "g": 9.0, "on_front": False, "reason": "IPOPT failed"},  # not counted
+    ]
+    flag_dominated(front, rows)
+    assert [r["on_front"] for r in rows] == [True, True, False, True, False]
+    assert rows[2]["reason"].startswith("dominated by point 1")
+    assert rows[4]["reason"] == "IPOPT failed"

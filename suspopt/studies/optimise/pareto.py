@@ -45,13 +45,10 @@ from suspopt.studies.optimise.targets import (
 
 SENSES = ("min", "max")
 EPS_MARGIN = 1e-9  # scaled: the epsilon constraint is imposed this much inside its level
-MAX_POINTS = 200
+MAX_POINTS = 200  # more front points than this is a typo, not a study
 END_SLACK = 1e-7  # scaled: the last level sits this far above the second anchor's f2
 OPT_TOL = 1e-8  # IPOPT's optimality tolerance on the scaled objective
-CONVERGED = (
-    "Solve_Succeeded",
-    "Solved_To_Acceptable_Level",
-)  # more front points than this is a typo, not a study
+CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")  # IPOPT statuses taken as solved
 
 
 @dataclass(frozen=True)
@@ -269,9 +266,32 @@ def pareto(
         rows.append(_row(front, k, r, eps, note))
         if not r["reason"]:
             prev = r
+    flag_dominated(front, rows)
     cloud_df = random_cloud(front, cloud, seed + 1) if cloud else None
     return ParetoResult(tuple(objectives), pd.DataFrame(rows), cloud_df, round(time.perf_counter() - t0, 3),
                         iterations)  # fmt: skip
+
+
+DOMINANCE_TOL = 1e-9  # of an objective's scale: closer than this is a tie, not a better point
+
+
+def flag_dominated(front, rows: list) -> None:
+    """An epsilon-constraint solve may stop at a local optimum that another accepted point beats
+    in both objectives: such a point is not on the front, and says which point dominates it."""
+    def scaled(row):
+        return [o.sign * row[o.name] / s for o, s in zip(front.objectives, front.scales, strict=True)]
+
+    accepted = [(row, scaled(row)) for row in rows if row["on_front"]]
+    for row, f in accepted:
+        for other, g in accepted:
+            if other is row:
+                continue
+            if all(b <= a + DOMINANCE_TOL for a, b in zip(f, g, strict=True)) and any(
+                b < a - DOMINANCE_TOL for a, b in zip(f, g, strict=True)
+            ):
+                row["on_front"] = False
+                row["reason"] = f"dominated by point {other['point']} (as good in both, better in one)"
+                break
 
 
 def _row(front: _Front, k: int, r: dict, eps: float, note: str) -> dict:
