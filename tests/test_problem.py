@@ -39,9 +39,9 @@ def test_iso8855_file_is_converted(tmp_path, problem):
 
 CASES = [
     ("[vehicle]\n", "[vehicle]\nmas = 3\n",
-     "vehicle.mas: unknown key (expected one of: cog_height_m, front_axle_mass_kg, "
+     "vehicle.mas: unknown key (expected one of: cog_height_m, cog_height_mm, front_axle_mass_kg, "
      "loaded_radius_mm, "
-     "roll_gradient_deg_per_g, track_width_m, wheelbase_mm)"),
+     "roll_gradient_deg_per_g, track_width_m, track_width_mm, wheelbase_mm)"),
     ("h5 = [1735.09, -600.87, 377.53]      # strut slider upper axis point (knuckle)\n", "",
      "hardpoints.h5: missing"),
     ("h6 = [1862.58, -693.74, 239.33]", "h6 = [1862.58, nan, 239.33]",
@@ -98,3 +98,23 @@ def test_offsets_move_hardpoints(problem):
         problem.with_offsets({"h3_dw_mm": 1})
     with pytest.raises(ProblemError, match="h3_dz_mm: offset must be finite"):
         problem.with_offsets({"h3_dz_mm": math.inf})
+
+
+def test_vehicle_lengths_in_millimetres_are_the_same_vehicle(tmp_path, problem):
+    """Issue 18: [vehicle] mixed m and mm; the thesis' metre keys stay, and the same lengths may
+    be given in mm with the unit in the key. Given both ways they are refused."""
+    v = problem.vehicle
+    text = TEXT
+    for key in ("track_width_m", "cog_height_m"):
+        line = next(ln for ln in text.splitlines() if ln.startswith(f"{key} "))
+        text = text.replace(line, f"{key[:-2]}_mm = {getattr(v, key) * 1000!r}")  # noqa: B023
+    path = tmp_path / "mm.toml"
+    path.write_text(text)
+    mm = load_problem(path)
+    assert mm.vehicle == v  # the same floats: x/1000 and the decimal both round the same number
+    path.write_text(text.replace("[vehicle]\n", f"[vehicle]\ntrack_width_m = {v.track_width_m!r}\n"))
+    with pytest.raises(ProblemError, match="vehicle.track_width_mm: give it once"):
+        load_problem(path)
+    path.write_text(text.replace(next(ln for ln in text.splitlines() if ln.startswith("cog_height_mm")), ""))
+    with pytest.raises(ProblemError, match=r"vehicle.cog_height_m: missing \(or give cog_height_mm\)"):
+        load_problem(path)

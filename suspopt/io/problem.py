@@ -262,7 +262,7 @@ def problem_from_dict(doc: dict, source: str = "<memory>") -> Problem:
         if isinstance(case_table, dict):  # a load_case that is no table is reported below
             kind = case_table.get("type", kind)
         case = loadcases.get(kind)
-        veh = _table(doc, "vehicle", set(case.vehicle_type.KEYS), case.vehicle_type.REQUIRED)
+        veh = _table(doc, "vehicle", case.vehicle_type.table_keys())  # its own check of what is missing
         _table(doc, "wheel")
         tyre_doc = doc.get("tyre", {})
         tyre_table = _table(doc, "tyre", tyres.table_keys(tyre_doc if isinstance(tyre_doc, dict) else None))

@@ -67,6 +67,8 @@ class Vehicle:
         "cog_height_m", "wheelbase_mm",
     )  # fmt: skip
     REQUIRED: ClassVar[frozenset] = frozenset(KEYS) - {"wheelbase_mm"}
+    # the lengths the thesis gives in metres may be given in millimetres, with the unit in the key
+    MM_SPELLINGS: ClassVar[dict] = {"track_width_mm": "track_width_m", "cog_height_mm": "cog_height_m"}
 
     def __post_init__(self):
         finite("vehicle.front_axle_mass_kg", self.front_axle_mass_kg, low=0, low_open=True)
@@ -78,8 +80,24 @@ class Vehicle:
             finite("vehicle.wheelbase_mm", self.wheelbase_mm, low=500, high=10000)
 
     @classmethod
+    def table_keys(cls) -> set:
+        """Every key its ``[vehicle]`` table may hold."""
+        return {*cls.KEYS, *cls.MM_SPELLINGS}
+
+    @classmethod
     def from_toml(cls, table: dict) -> Vehicle:
-        return cls(**{k: finite(f"vehicle.{k}", table[k]) for k in sorted(cls.KEYS) if k in table})
+        values = {}
+        for mm, key in cls.MM_SPELLINGS.items():
+            if mm in table:
+                if key in table:
+                    raise ProblemError(f"vehicle.{mm}: give it once, as {key} [m] or as {mm} [mm]")
+                values[key] = finite(f"vehicle.{mm}", table[mm]) / 1000.0
+        for k in sorted(cls.REQUIRED):
+            if k not in table and k not in values:
+                mm = next((s for s, m in cls.MM_SPELLINGS.items() if m == k), None)
+                raise ProblemError(f"vehicle.{k}: missing" + (f" (or give {mm})" if mm else ""))
+        values.update({k: finite(f"vehicle.{k}", table[k]) for k in sorted(cls.KEYS) if k in table})
+        return cls(**values)
 
 
 # -- numeric side -------------------------------------------------------------------------------
