@@ -13,7 +13,14 @@ def add_parser(subparsers):
     # the defaults are the DEFAULT_* of suspopt.model.kinematic_sweeps, which loads CasADi
     # (tests/test_cli_defaults.py checks that they agree)
     p = subparsers.add_parser(
-        "kinematics", help="bump, rack and roll sweeps as Lotus prints them, CSV and PNG"
+        "kinematics", help="bump, rack and roll sweeps as Lotus prints them, CSV and PNG",
+        description=(
+            "Bump, rack and roll sweeps as Lotus prints them, CSV and PNG.\n\n"
+            "Their roll_centre_height_mm is the kinematic roll centre (the line from the contact\n"
+            "point through the front-view instant centre); on a McPherson corner evaluate and the\n"
+            "sweeps report the arm-line construction instead. Their mechanical_trail_mm is the\n"
+            "castor trail times cos(castor)."
+        ),
     )
     add_problem_args(p)
     p.add_argument("--out", default="results/kinematics", metavar="DIR", help="output directory")
