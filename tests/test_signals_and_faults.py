@@ -234,3 +234,27 @@ def test_the_sweep_shows_a_progress_bar_on_a_terminal(tmp_path, columns):
     assert "sweep lhs: 100%" in shown and "96/96" in shown, repr(shown)
     code, shown = _on_a_terminal([*args, "--quiet"], columns)
     assert code == 0 and "sweep lhs" not in shown, repr(shown)
+
+
+@pytest.mark.slow
+def test_the_tolerance_monte_carlo_shows_a_progress_bar_on_a_terminal(tmp_path):
+    args = ["tolerance", "--tolerances", "problems/tolerances_example.toml", "--monte-carlo", "300",
+            "--out", str(tmp_path)]  # fmt: skip
+    code, shown = _on_a_terminal(args, 100)
+    assert code == 0, shown
+    assert "monte carlo: 100%" in shown and "300/300" in shown, repr(shown)
+    code, shown = _on_a_terminal([*args, "--quiet"], 100)
+    assert code == 0 and "monte carlo" not in shown, repr(shown)
+
+
+@pytest.mark.slow
+def test_analyze_says_each_step_on_a_terminal(tmp_path):
+    sweep = ["sweep", "--design", "lhs", "--samples", "64", "--quiet", "--out", str(tmp_path / "s")]
+    assert _on_a_terminal(sweep, 100)[0] == 0
+    code, shown = _on_a_terminal(["analyze", str(tmp_path / "s"), "--degree", "2"], 100)
+    assert code == 0, shown
+    for step in ("analyze: reading 1 sweep table ... done in", "analyze: the statistics of 64 configurations",
+                 "analyze: writing the report ... done in"):  # fmt: skip
+        assert step in shown, repr(shown)
+    code, shown = _on_a_terminal(["analyze", str(tmp_path / "s"), "--degree", "2", "--quiet"], 100)
+    assert code == 0 and "analyze:" not in shown, repr(shown)

@@ -2,10 +2,32 @@
 
 from __future__ import annotations
 
+import sys
+import time
 from pathlib import Path
 
 from suspopt.cli.common import output_dir
 from suspopt.errors import ProblemError
+
+
+class _Steps:
+    """One line per step on a terminal (``analyze: fitting ... done in 4.1 s``), nothing elsewhere
+    or with ``--quiet``: an analysis of a large sweep takes seconds with nothing else to show."""
+
+    def __init__(self, quiet: bool):
+        self.on = not quiet and sys.stderr.isatty()
+        self.t = None
+
+    def __call__(self, what: str):
+        self.done()
+        if self.on:
+            print(f"analyze: {what} ...", end="", file=sys.stderr, flush=True)
+            self.t = time.perf_counter()
+
+    def done(self):
+        if self.on and self.t is not None:
+            print(f" done in {time.perf_counter() - self.t:.1f} s", file=sys.stderr, flush=True)
+        self.t = None
 
 
 def add_parser(subparsers):
@@ -25,6 +47,7 @@ def add_parser(subparsers):
                    help="also run the model on RESULTS_DIR/problem.toml: local and Sobol sensitivities, "
                         "extended factors, a +-20 mm Latin hypercube, both conventions; across types: "
                         "camber gain and bump steer of every row as extra factors")  # fmt: skip
+    p.add_argument("--quiet", action="store_true", help="no step lines on a terminal, no closing line")
     return p
 
 
@@ -62,7 +85,7 @@ def run(args) -> int:
         raise ProblemError(f"--responses, --factors: {both[0]} is in both; give it in one")
     results = [Path(r) for r in args.results] if several else Path(args.results[0])
     return analyze_dir(results, Path(args.out) if args.out else None, responses, factors, degree,
-                       with_model=args.with_model)  # fmt: skip
+                       quiet=args.quiet, with_model=args.with_model)  # fmt: skip
 
 
 def analyze_dir(results, out: Path | None, responses=None, factors=None, degree=4, quiet=False,
@@ -87,23 +110,31 @@ def analyze_dir(results, out: Path | None, responses=None, factors=None, degree=
         raise ProblemError("--out: several sweep directories need --out DIR for their cross-type report")
     # the output directory first: a bad one fails now, not after the computation
     out = output_dir(out or results / "analysis", "--out")
+    step = _Steps(quiet)
+    step(f"reading {len(tables)} sweep table{'s' if several else ''}")
     frames = [read_table(table) for table in tables]
     if several:
-        return _cross_type(dirs, tables, frames, out, responses, factors, degree, quiet, with_model)
+        return _cross_type(dirs, tables, frames, out, responses, factors, degree, quiet, with_model, step)
     (table,), (df,) = tables, frames
     problem = load_problem(results / PROBLEM_FILE) if with_model else None
+    model = " and the model's sensitivities" if with_model else ""
+    step(f"the statistics of {len(df)} configurations{model}")
     try:
         analysis = analyze(df, responses=responses, factors=factors, degree=degree, problem=problem,
                            with_model=with_model)  # fmt: skip
     except ProblemError as exc:
         raise ProblemError(f"{table}: {exc}") from None
+    finally:
+        step.done()
+    step("writing the report")
     write_report(analysis, out, source=str(table))
+    step.done()
     if not quiet:
         print(f"analysed {len(df) - analysis.n_failed} of {len(df)} configurations -> {out / 'report.html'}")
     return 0
 
 
-def _cross_type(dirs, tables, frames, out, responses, factors, degree, quiet, with_model) -> int:
+def _cross_type(dirs, tables, frames, out, responses, factors, degree, quiet, with_model, step) -> int:
     """The pooled study of several sweeps, each population labelled by its problem's suspension type
     (or the type its offsets are of, or its folder)."""
     from suspopt.io.problem import load_problem
@@ -117,6 +148,7 @@ def _cross_type(dirs, tables, frames, out, responses, factors, degree, quiet, wi
     labels = population_labels(kinds, dirs)
     problems = {lb: load_problem(d / PROBLEM_FILE) for lb, d in zip(labels, dirs, strict=True)
                 if (d / PROBLEM_FILE).exists()}  # fmt: skip
+    step(f"the cross-type study of {len(frames)} populations")
     try:
         study = cross_type(
             dict(zip(labels, frames, strict=True)), responses=responses, factors=factors,
@@ -124,7 +156,11 @@ def _cross_type(dirs, tables, frames, out, responses, factors, degree, quiet, wi
         )  # fmt: skip
     except ProblemError as exc:
         raise ProblemError(f"{', '.join(map(str, tables))}: {exc}") from None
+    finally:
+        step.done()
+    step("writing the report")
     write_cross_type_report(study, out, {lb: str(t) for lb, t in zip(labels, tables, strict=True)})
+    step.done()
     if not quiet:
         sizes = ", ".join(f"{lb}: {len(f)} configurations" for lb, f in zip(labels, frames, strict=True))
         print(f"analysed {sizes} across types -> {out / 'report.html'}")

@@ -37,6 +37,7 @@ def add_parser(subparsers):
     p.add_argument("--out", default="results/tolerance", metavar="DIR", help="output directory")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the Monte Carlo samples on Dask: local:N or tcp://host:8786")  # fmt: skip
+    p.add_argument("--quiet", action="store_true", help="no progress bar on a terminal")
     return p
 
 
@@ -62,7 +63,8 @@ def run(args) -> int:
     try:
         with named_as_options(OPTIONS):
             result = tolerance(problem, tol, offsets=offsets, monte_carlo=args.monte_carlo, seed=args.seed,
-                               convention=args.convention, scheduler=args.scheduler)  # fmt: skip
+                               convention=args.convention, scheduler=args.scheduler,
+                               progress=not args.quiet)  # fmt: skip
     except ModelFailure as exc:
         print(printable(f"FAILED: {exc}"))
         return 1

@@ -262,20 +262,28 @@ def first_order(lin: Linearisation, tol: Tolerances) -> dict:
 # Monte Carlo through the sweep engine
 
 
-def evaluate_offsets(problem, offsets: pd.DataFrame, convention: str = "iso") -> pd.DataFrame:
+def evaluate_offsets(
+    problem, offsets: pd.DataFrame, convention: str = "iso", progress: bool = False
+) -> pd.DataFrame:
     """Rows of :func:`suspopt.studies.sweep.chunks.evaluate_chunk` for an explicit table of offsets [mm].
 
     The table's columns are offset names; it is evaluated in chunks of the sweep's size, in
-    memory (no files). Returns offsets, design factors, SPPs, ``converged`` and ``error``.
+    memory (no files). Returns offsets, design factors, SPPs, ``converged`` and ``error``. With
+    ``progress`` a bar on a terminal counts the samples.
     """
     from suspopt.studies.sweep.chunks import evaluate_chunk
+    from suspopt.studies.sweep.progress import progress_bar
 
     engine = engine_for(problem)
     offsets = offsets.reset_index(drop=True)
-    parts = [
-        evaluate_chunk(engine, problem, offsets.iloc[i : i + MC_CHUNK], convention)[0]
-        for i in range(0, len(offsets), MC_CHUNK)
-    ]
+    bar = progress_bar(progress, len(offsets), [], "monte carlo", unit="sample")
+    parts = []
+    try:
+        for i in range(0, len(offsets), MC_CHUNK):
+            parts.append(evaluate_chunk(engine, problem, offsets.iloc[i : i + MC_CHUNK], convention)[0])
+            bar.update(len(parts[-1]))
+    finally:
+        bar.close()
     return pd.concat(parts) if parts else offsets.assign(converged=[], error=[])
 
 
@@ -400,7 +408,8 @@ def _num(v) -> str:
 
 
 def tolerance(problem, sigmas, *, offsets: dict | None = None, monte_carlo: int = 0, seed: int = 0,
-              convention: str = "iso", scheduler=None) -> ToleranceResult:  # fmt: skip
+              convention: str = "iso", scheduler=None,
+              progress: bool = False) -> ToleranceResult:  # fmt: skip
     """First-order (and optionally Monte Carlo) scatter of every design factor and SPP.
 
     Parameters
@@ -418,6 +427,8 @@ def tolerance(problem, sigmas, *, offsets: dict | None = None, monte_carlo: int 
     scheduler : str or distributed.Client, optional
         Run the Monte Carlo samples on a Dask cluster (``"local:N"``, ``"tcp://host:8786"`` or a
         client), as ``suspopt.sweep(..., scheduler=...)`` does; the samples are the same.
+    progress : bool
+        A progress bar of the local Monte Carlo samples when stderr is a terminal.
     """
     check_monte_carlo("monte_carlo", monte_carlo)
     check_int("seed", seed, 0)  # numpy's generators take no negative seed
@@ -432,7 +443,7 @@ def tolerance(problem, sigmas, *, offsets: dict | None = None, monte_carlo: int 
         design = problem.with_offsets(offsets)
         samples = normal_samples(tol, monte_carlo, seed)
         if scheduler is None:
-            rows = evaluate_offsets(design, samples, convention)
+            rows = evaluate_offsets(design, samples, convention, progress=progress)
         else:
             from suspopt.studies.sweep.dask import evaluate_offsets_on
 

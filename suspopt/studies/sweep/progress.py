@@ -1,4 +1,5 @@
-"""The progress bar of a sweep: tqdm when asked for and stderr is a terminal, else a bar nobody sees.
+"""The progress bar of a sweep (and of a Monte Carlo): tqdm when asked for and stderr is a
+terminal, else a bar nobody sees.
 
 The CLI asks for it unless ``--quiet``; a terminal that reports a width of 0 gets 80 columns.
 """
@@ -21,8 +22,9 @@ class _NoBar:
         pass
 
 
-def progress_bar(show: bool, total: int, parts: list, design: str):
-    """A bar over ``total`` configurations that starts at the rows of the ``parts`` already done."""
+def progress_bar(show: bool, total: int, parts: list, design: str, unit: str = "config"):
+    """A bar over ``total`` configurations (or ``unit``) that starts at the rows of the ``parts``
+    already done."""
     if not (show and sys.stderr.isatty()):
         return _NoBar()
     import os
@@ -34,6 +36,7 @@ def progress_bar(show: bool, total: int, parts: list, design: str):
     except OSError:
         columns = 0
     return tqdm(
-        total=total, initial=sum(len(p) for p in parts if p is not None), unit="config",
-        file=sys.stderr, desc=f"sweep {design}", ncols=None if columns else 80,
+        total=total, initial=sum(len(p) for p in parts if p is not None), unit=unit,
+        file=sys.stderr, desc=f"sweep {design}" if unit == "config" else design,
+        ncols=None if columns else 80,
     )  # fmt: skip
