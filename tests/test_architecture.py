@@ -63,4 +63,4 @@ def test_every_registry_lists_members_of_its_own_package():
         for name, path in family.BUILTIN.items():
             module = path.partition(":")[0]
             assert module.startswith(family.__name__ + "."), (name, path)
-            assert family.get(name) is not None
+            assert family.REGISTRY.name_of(family.get(name)) == name  # it loads, under its own name

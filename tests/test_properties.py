@@ -303,7 +303,12 @@ def _no_absurd_number_in_text(out: str):
 @PROPERTY
 @given(data=file_bytes(THESIS))
 def test_any_problem_file_gives_a_documented_exit(data, tmp_path_factory, capsys):
-    path = _write(tmp_path_factory.mktemp("p"), "problem.toml", data)
+    _evaluates_or_says_why(_write(tmp_path_factory.mktemp("p"), "problem.toml", data), capsys)
+
+
+def _evaluates_or_says_why(path, capsys):
+    """``evaluate --json`` on a problem file: exit 0 with valid numbers, 1 with the cause and no
+    performance, or 2 (bad input) with a message; never another code or a traceback."""
     code, out, _ = run(["evaluate", path, "--json"], capsys, allowed=(0, 1, 2))
     if code in (0, 1):
         result = json.loads(out)
@@ -348,13 +353,7 @@ def test_any_tyre_file_gives_a_documented_exit(data, tmp_path_factory, capsys):
 @PROPERTY_NEW
 @given(data=file_bytes(DW))
 def test_any_double_wishbone_file_gives_a_documented_exit(data, tmp_path_factory, capsys):
-    path = _write(tmp_path_factory.mktemp("dw"), "problem.toml", data)
-    code, out, _ = run(["evaluate", path, "--json"], capsys, allowed=(0, 1, 2))
-    if code in (0, 1):
-        result = json.loads(out)
-        assert result["converged"] is (code == 0)
-        for value in _numbers({"f": result["design_factors"], "p": result["performance"]}):
-            assert math.isfinite(value) and abs(value) < ABSURD, result
+    _evaluates_or_says_why(_write(tmp_path_factory.mktemp("dw"), "problem.toml", data), capsys)
 
 
 @PROPERTY_NEW

@@ -41,7 +41,7 @@ def add_convention_arg(parser) -> None:
 def output_dir(path, key: str) -> Path:
     """:func:`suspopt.io.problem.output_dir`, imported when a command runs: ``suspopt sweep`` starts
     its figure process before numpy loads."""
-    from suspopt.io.problem import output_dir as checked
+    from suspopt.io.files import output_dir as checked
 
     return checked(path, key)
 

@@ -34,7 +34,7 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
-    from suspopt.errors import DeferredInterrupts
+    from suspopt.core.interrupts import DeferredInterrupts
     from suspopt.io.problem import load_problem
     from suspopt.studies.optimise.inverse import inverse, write_outputs
     from suspopt.studies.optimise.targets import load_targets

@@ -27,29 +27,20 @@ def add_parser(subparsers):
     p.add_argument("--travel", type=float, default=100.0, help="bump travel (contact point) each way [mm]")
     p.add_argument("--step", type=float, default=2.0, help="travel step [mm]")
     p.add_argument("--rack", type=float, default=0.0, help="rack travel held [mm]")
-    p.add_argument(
-        "--steer",
-        type=float,
-        default=None,
-        metavar="MM",
-        help="rack sweep each way [mm]: steering.csv (default: none)",
-    )
-    p.add_argument("--steer-step", type=float, default=2.0, metavar="MM", help="rack sweep step [mm]")
-    p.add_argument(
-        "--roll",
-        type=float,
-        default=None,
-        metavar="DEG",
-        help="body roll each way [deg]: roll.csv (default: none)",
-    )
-    p.add_argument("--roll-step", type=float, default=0.5, metavar="DEG", help="roll step [deg]")
+    sweeps = (("--steer", "MM", "rack sweep", "steering.csv", 2.0, "rack sweep step"),
+              ("--roll", "DEG", "body roll", "roll.csv", 0.5, "roll step"))  # fmt: skip
+    for option, unit, what, table, step, step_what in sweeps:
+        p.add_argument(option, type=float, default=None, metavar=unit,
+                       help=f"{what} each way [{unit.lower()}]: {table} (default: none)")  # fmt: skip
+        p.add_argument(f"{option}-step", type=float, default=step, metavar=unit,
+                       help=f"{step_what} [{unit.lower()}]")  # fmt: skip
     return p
 
 
 def run(args) -> int:
     """The sweeps with SIGINT and SIGTERM noted, never lost inside a CasADi call: the sweeps stop
     after the solve in flight, exit 130 (143)."""
-    from suspopt.errors import DeferredInterrupts
+    from suspopt.core.interrupts import DeferredInterrupts
 
     with DeferredInterrupts():
         return _run(args)

@@ -103,8 +103,9 @@ def _quiet_dask():
 
 
 def _sweep(args, figures) -> int:
+    from suspopt.core.interrupts import DeferredInterrupts
     from suspopt.io.problem import load_problem
-    from suspopt.studies.sweep.run import DeferredInterrupts, sweep
+    from suspopt.studies.sweep.run import sweep
 
     out = _out(args)
     if args.range is not None and args.range > MAX_RANGE_MM:  # NaN and <= 0: the library's message

@@ -92,9 +92,9 @@ def _within(option: str, values: list, limit: float, unit: str) -> list:
 
 
 def run(args) -> int:
-    import os
 
     from suspopt.figures.tyre import tyre_curves
+    from suspopt.io.files import write_csv_atomic
     from suspopt.tyres.mf61 import curve_table, implausible_curves, tyre_path
     from suspopt.tyres.tir import read_tir
 
@@ -127,9 +127,7 @@ def run(args) -> int:
     if why:
         print(f"FAILED: {tyre.source.name}: {why}; nothing written")
         return 1
-    tmp = out / ".tyre.csv.tmp"
-    df.to_csv(tmp, index=False)
-    os.replace(tmp, out / "tyre.csv")  # atomic: a reader never sees half a table
+    write_csv_atomic(df, out / "tyre.csv")
     name = tyre.source.name
     title = f"{name}: FITTYP {tyre.fittyp}, TYRESIDE {tyre.tyreside}, {pressure / 1e3:g} kPa, ISO-W axes"
     tyre_curves(df, out / "tyre.png", title=title)

@@ -40,6 +40,18 @@ def save(fig, path: Path, tight: bool = False) -> Path:
     return path
 
 
+def save_atomic(fig, path) -> Path:
+    """Write the figure as PNG (zlib's default level) beside ``path`` first, then rename it into
+    place: a reader never sees half a figure. The margins are the caller's."""
+    import os
+
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    fig.savefig(tmp, dpi=DPI, format="png")
+    os.replace(tmp, path)
+    return path
+
+
 _CURVE_AXES = (
     ("ay_mps2", "lateral acceleration ay [m/s²]", "vs_ay"),
     ("slip_deg", "slip angle [deg]", "vs_slip"),

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
-from suspopt.figures.curves import DPI, new_figure
+from suspopt.figures.curves import new_figure, save_atomic
 
 
 def pareto_figure(path, front_x, front_y, *, xlabel: str, ylabel: str, title: str, cloud=None) -> Path:
@@ -27,8 +26,4 @@ def pareto_figure(path, front_x, front_y, *, xlabel: str, ylabel: str, title: st
     ax.grid(True, alpha=0.4)
     ax.legend(fontsize=7)
     fig.subplots_adjust(left=0.15, right=0.97, bottom=0.12, top=0.92)
-    path = Path(path)
-    tmp = path.with_name("." + path.name + ".tmp")
-    fig.savefig(tmp, dpi=DPI, format="png")
-    os.replace(tmp, path)  # atomic: a reader never sees half a figure
-    return path
+    return save_atomic(fig, path)

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
-from suspopt.figures.curves import DPI, new_figure
+from suspopt.figures.curves import new_figure, save_atomic
 
 
 def tornado_figure(path, names, shares, change, *, quantity: str, nominal: float, sigma: float,
@@ -36,8 +35,4 @@ def tornado_figure(path, names, shares, change, *, quantity: str, nominal: float
     fig.subplots_adjust(
         left=0.36, right=0.97, bottom=0.75 / fig.get_figheight(), top=1 - 0.55 / fig.get_figheight()
     )
-    path = Path(path)
-    tmp = path.with_name("." + path.name + ".tmp")
-    fig.savefig(tmp, dpi=DPI, format="png")
-    os.replace(tmp, path)  # atomic: a reader never sees half a figure
-    return path
+    return save_atomic(fig, path)

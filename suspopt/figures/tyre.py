@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
-from suspopt.figures.curves import DPI, new_figure
+from suspopt.figures.curves import new_figure, save_atomic
 
 
 def tyre_curves(table, path, *, title: str) -> Path:
@@ -25,8 +24,4 @@ def tyre_curves(table, path, *, title: str) -> Path:
     ax_fy.legend(fontsize=7)
     fig.suptitle(title, fontsize=9)
     fig.subplots_adjust(left=0.13, right=0.97, bottom=0.08, top=0.94, hspace=0.08)
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    fig.savefig(tmp, dpi=DPI, format="png")  # zlib's default level, not the fast PNG of the other figures
-    os.replace(tmp, path)
-    return path
+    return save_atomic(fig, path)

@@ -20,7 +20,7 @@ from suspopt.core.validate import check_keys, finite, pair
 from suspopt.corners.hardpoints import apply_offsets
 from suspopt.corners.mechanism import check_mechanism
 from suspopt.errors import ProblemError
-from suspopt.io.files import output_dir, read_text_file, read_toml_file
+from suspopt.io.files import read_toml_file
 from suspopt.loadcases.base import LoadCase
 from suspopt.loadcases.steady_turn import Vehicle, grip_limit_mps2
 from suspopt.tyres.base import TyreModel
@@ -28,7 +28,7 @@ from suspopt.tyres.pacejka87 import MagicFormula
 
 __all__ = [
     "DEFAULT_PROBLEM", "FRAMES", "LoadCase", "MagicFormula", "PerformanceWindows", "Problem", "Vehicle",
-    "load_problem", "output_dir", "problem_from_dict", "problem_to_toml", "read_text_file", "read_toml_file",
+    "load_problem", "problem_from_dict", "problem_to_toml",
 ]  # fmt: skip
 
 FRAMES = ("x_rear_y_right_z_up", "iso8855")

@@ -57,9 +57,9 @@ import pandas as pd
 from suspopt import corners
 from suspopt.core import maths as m
 from suspopt.core.geometry import STEERING_AXIS_FACTORS, design_factors
+from suspopt.core.interrupts import check_interrupt
 from suspopt.corners.base import STATE_SIZE, ground_normal, material_velocity, state_pose, state_strut_length
 from suspopt.corners.hardpoints import flat_m
-from suspopt.errors import check_interrupt
 from suspopt.model.axle import ACCEPT_M, MAX_ITER, TOL_M
 from suspopt.model.engine import engine_for
 

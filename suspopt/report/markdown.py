@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from suspopt.io.files import write_text_atomic
 from suspopt.statistics.regression import VIF_LIMIT
 
 VIF_COLUMNS = ("vif", "max_vif")
@@ -48,8 +49,8 @@ def md_table(df: pd.DataFrame, digits: int = 4, index: bool = True) -> str:
 def write_md_html(out: Path, md: list, notes) -> None:
     """The report's lines and notes as report.md and as a self-contained report.html."""
     text = "\n".join([*md, *(line for note in notes for line in (f"Note: {note}", ""))])
-    (out / "report.md").write_text(text)
-    (out / "report.html").write_text(_html(text, out))
+    write_text_atomic(text, out / "report.md")
+    write_text_atomic(_html(text, out), out / "report.html")
 
 
 def _html(md: str, out: Path) -> str:

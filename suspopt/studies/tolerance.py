@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -33,7 +32,7 @@ from suspopt.core import maths as m
 from suspopt.core.geometry import CONVENTIONS
 from suspopt.corners.hardpoints import flat_m, offsets_of, parse_offset_name
 from suspopt.errors import ModelFailure, ProblemError, check_int
-from suspopt.io.problem import read_toml_file
+from suspopt.io.files import read_toml_file, write_text_atomic
 from suspopt.model.engine import engine_for
 from suspopt.model.evaluate import finite_or_none
 from suspopt.model.performance import (
@@ -486,7 +485,5 @@ def write_outputs(result: ToleranceResult, out_dir) -> list:
     """DIR/tolerance.json and DIR/tornado.png."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    tmp = out / ".tolerance.json.tmp"
-    tmp.write_text(json.dumps(result.to_dict(), indent=2, allow_nan=False))
-    os.replace(tmp, out / "tolerance.json")
+    write_text_atomic(json.dumps(result.to_dict(), indent=2, allow_nan=False), out / "tolerance.json")
     return [out / "tolerance.json", tornado_figure(result, out / "tornado.png")]

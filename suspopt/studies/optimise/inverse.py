@@ -428,15 +428,16 @@ def _result(problem, targets: Targets, nlp: TargetNlp, best: dict, tol, conventi
 def write_outputs(result: InverseResult, base_problem, out_dir) -> list:
     """inverse.json, the optimised problem.toml and the before/after rack-force plot."""
     from suspopt.figures.curves import rack_force_curves
+    from suspopt.io.files import write_text_atomic
     from suspopt.io.problem import problem_to_toml
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "inverse.json").write_text(json.dumps(result.to_dict(), indent=2, allow_nan=False))
+    write_text_atomic(json.dumps(result.to_dict(), indent=2, allow_nan=False), out / "inverse.json")
     paths = [out / "inverse.json"]
     if result.problem is not None and result.offsets_mm:
         note = f"Optimised by suspopt inverse from {base_problem.source}\nstatus: {result.status}"
-        (out / "problem.toml").write_text(problem_to_toml(result.problem, note))
+        write_text_atomic(problem_to_toml(result.problem, note), out / "problem.toml")
         paths.append(out / "problem.toml")
         before, after = dense_curve(base_problem), dense_curve(result.problem)
         paths += rack_force_curves(

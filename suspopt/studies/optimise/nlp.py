@@ -17,8 +17,9 @@ import numpy as np
 
 from suspopt.core import maths as m
 from suspopt.core.geometry import DESIGN_FACTORS
+from suspopt.core.interrupts import DeferredInterrupts, check_interrupt, pending_signal
 from suspopt.corners.hardpoints import flat_m, offset_column
-from suspopt.errors import DeferredInterrupts, ProblemError, check_interrupt, pending_signal
+from suspopt.errors import ProblemError
 from suspopt.model.engine import engine_for
 from suspopt.model.evaluate import finite_or_none
 from suspopt.model.performance import PERFORMANCE, forward_values, max_condition_values, rate_expressions

@@ -22,7 +22,6 @@ random designs of the same space.
 from __future__ import annotations
 
 import math
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,8 +30,9 @@ import numpy as np
 import pandas as pd
 
 from suspopt.core import maths as m
+from suspopt.core.interrupts import DeferredInterrupts, check_interrupt
 from suspopt.corners.hardpoints import default_factors
-from suspopt.errors import DeferredInterrupts, ModelFailure, ProblemError, check_int, check_interrupt
+from suspopt.errors import ModelFailure, ProblemError, check_int
 from suspopt.studies.optimise.nlp import TargetNlp, interrupted, start_designs
 from suspopt.studies.optimise.targets import (
     DEFAULT_RANGE_MM,
@@ -328,12 +328,11 @@ def random_cloud(front: _Front, n: int, seed: int) -> pd.DataFrame:
 def write_outputs(result: ParetoResult, out_dir, title: str = "") -> list:
     """DIR/pareto.csv and DIR/pareto.png (the front over the cloud of random designs)."""
     from suspopt.figures.pareto import pareto_figure
+    from suspopt.io.files import write_csv_atomic
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    tmp = out / ".pareto.csv.tmp"
-    result.points.to_csv(tmp, index=False)
-    os.replace(tmp, out / "pareto.csv")
+    write_csv_atomic(result.points, out / "pareto.csv")
     o1, o2 = result.objectives
     cloud = None
     if result.cloud is not None and len(result.cloud):

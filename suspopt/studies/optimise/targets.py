@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from suspopt.corners.hardpoints import ALL_OFFSETS, THESIS_FACTORS, parse_offset_name
 from suspopt.errors import ProblemError
-from suspopt.io.problem import read_toml_file
+from suspopt.io.files import read_toml_file
 from suspopt.model.performance import QUANTITIES
 
 DEFAULT_RANGE_MM = 10.0  # half-width of a design-space offset the file does not bound

@@ -59,16 +59,16 @@ from pathlib import Path
 import pandas as pd
 
 from suspopt.core.geometry import CONVENTIONS
+from suspopt.core.interrupts import DeferredInterrupts
 from suspopt.corners.hardpoints import check_offsets_fit, default_factors
 from suspopt.errors import ProblemError, SweepInterrupted, check_int
-from suspopt.io.problem import output_dir
+from suspopt.io.files import output_dir
 from suspopt.studies.designs import factor_names, make_design
-from suspopt.studies.sweep.interrupts import DeferredInterrupts
 from suspopt.studies.sweep.local import run_local
 from suspopt.studies.sweep.outputs import finish
 from suspopt.studies.sweep.store import DESIGN_SETTINGS, ChunkStore, plan_hash, prepare_dir, sweep_plan
 
-__all__ = ["CHUNK_SIZE", "DeferredInterrupts", "SweepInterrupted", "factors_for", "sweep"]
+__all__ = ["CHUNK_SIZE", "SweepInterrupted", "factors_for", "sweep"]
 
 CHUNK_SIZE = 256
 MAX_WORKERS = 64  # threads a sweep may ask of the mapped graph (a typo guard, not a tuning)
