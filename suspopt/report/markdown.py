@@ -46,6 +46,25 @@ def md_table(df: pd.DataFrame, digits: int = 4, index: bool = True) -> str:
     return "\n".join([head, rule, *rows])
 
 
+class Captions:
+    """Numbered captions for a report's tables and figures, in the order they are asked for.
+
+    A caption is the paragraph directly under its table or figure and begins with ``Table N.`` or
+    ``Figure N.``; the HTML styles such a paragraph as the caption of what is above it.
+    """
+
+    def __init__(self):
+        self.tables = self.figures = 0
+
+    def table(self, text: str) -> str:
+        self.tables += 1
+        return f"Table {self.tables}. {text}"
+
+    def figure(self, text: str) -> str:
+        self.figures += 1
+        return f"Figure {self.figures}. {text}"
+
+
 def write_md_html(out: Path, md: list, notes) -> None:
     """The report's lines and notes as report.md and as a self-contained report.html."""
     text = "\n".join([*md, *(line for note in notes for line in (f"Note: {note}", ""))])
