@@ -77,7 +77,7 @@ def _csv_with(sweep_dir, column, config_id, text):
         ("castor_deg", "abc", "'abc' is not a number"),
         ("castor_deg", "", "is empty (NaN) in a converged row"),
         ("max_rack_force_N", "nan", "is empty (NaN) in a converged row"),
-        ("drop_rate_N_per_mps2", "inf", "inf is not a finite number"),
+        ("drop_rate_N_per_deg", "inf", "inf is not a finite number"),
         ("h3_dx_mm", "ten", "'ten' is not a number"),
         ("converged", "maybe", "'maybe' is not true or false"),
     ],

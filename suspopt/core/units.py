@@ -6,6 +6,13 @@ print it from here.
 
 from __future__ import annotations
 
+# Each rate of the performance table comes in two forms, per degree of slip and per m/s² of lateral
+# acceleration (suffixes _N_per_deg, _N_per_mps2); over one sweep the two are proportional (r = 1),
+# so an analysis studies one form. The thesis reports its rates against slip angle (its Figure 5.2),
+# hence the default.
+RATE_FORMS = ("per_deg", "per_mps2")
+DEFAULT_RATE_FORM = "per_deg"
+
 # suffix -> unit, longest suffix first so that "_N_per_deg" wins over "_deg"
 SUFFIX_UNITS = (
     ("_N_per_deg", "N/deg"),

@@ -27,14 +27,15 @@ The reading of the table is :mod:`suspopt.statistics.table`, the parts that run 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
 from suspopt.core.geometry import STEERING_AXIS_FACTORS
+from suspopt.core.units import DEFAULT_RATE_FORM
 from suspopt.errors import ProblemError, check_int
-from suspopt.model.performance import PERFORMANCE
 from suspopt.statistics.cross_type import CROSS_DEGREES, CrossType, cross_type, suspension_of_table
 from suspopt.statistics.regression import backward_elimination, design_matrix, ols, too_many_terms
 from suspopt.statistics.table import (
@@ -42,6 +43,7 @@ from suspopt.statistics.table import (
     check_apart,
     chosen_names,
     converged_rows,
+    default_responses,
     is_constant,
     numeric_column,
     thesis_design_range,
@@ -100,6 +102,10 @@ class Analysis:
     extended: pd.DataFrame | None = None
     thesis_comparison: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)
+    rates: str = DEFAULT_RATE_FORM  # the form of the rates studied by default
+    # analysed rows whose rack force is not centring at every ay of the curve (None: no such column)
+    n_not_centring: int | None = None
+    warnings: list = field(default_factory=list)  # caught while analysing: category, message, count
 
 
 def _castor_levels(castor: pd.Series, max_levels: int = 6) -> pd.Series:
@@ -173,6 +179,8 @@ def analyze(
     sobol_samples: int = 256,
     lhs_samples: int = 512,
     seed: int = 0,
+    rates: str = DEFAULT_RATE_FORM,
+    progress=None,
 ) -> Analysis:
     """Analyse a sweep table (see the module docstring).
 
@@ -182,7 +190,8 @@ def analyze(
         A :func:`~suspopt.sweep` table: offsets, design factors, performance, ``converged``.
         Converged rows must hold a finite number in every factor and response column.
     responses, factors : list of str, optional
-        SPPs to explain (default all seven) and SDFs to explain them with (default the six
+        SPPs to explain (default the five of :func:`~suspopt.statistics.table.default_responses`:
+        every one, each rate in the form ``rates``) and SDFs to explain them with (default the six
         steering-axis factors of the thesis).
     degree : int
         Highest polynomial degree of the thesis' models, 1..4 (lowered where the rows are too few).
@@ -194,9 +203,37 @@ def analyze(
         analysis reads the table only and :attr:`Analysis.skipped` names what it left out.
     sobol_samples, lhs_samples : int
         Base samples of the Sobol indices; size of the Latin hypercube (0 skips either).
+    rates : {"per_deg", "per_mps2"}
+        The form of the on-centre and drop rates studied when ``responses`` is not given (the two
+        forms are proportional over a sweep; the thesis' is per degree of slip).
+    progress : callable, optional
+        Called with a short description at the start of each step (e.g. for a line on a terminal).
+
+    Python warnings raised while analysing (e.g. statsmodels' rank-deficient design matrices) do
+    not reach the caller: they are collected, counted, in :attr:`Analysis.warnings`.
     """
+    step = progress or (lambda what: None)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = _analyze(df, responses, factors, degree, problem, with_model, sobol_samples, lhs_samples,
+                          seed, rates, step)  # fmt: skip
+    result.warnings = collected_warnings(caught)
+    return result
+
+
+def collected_warnings(caught) -> list:
+    """Caught warnings grouped by kind and text, in order of first appearance, each with its count."""
+    groups: dict = {}
+    for w in caught:
+        key = (w.category.__name__, str(w.message))
+        groups[key] = groups.get(key, 0) + 1
+    return [{"category": c, "message": msg, "count": n} for (c, msg), n in groups.items()]
+
+
+def _analyze(df, responses, factors, degree, problem, with_model, sobol_samples, lhs_samples, seed, rates,
+             step) -> Analysis:  # fmt: skip
     _check_arguments(degree, problem, with_model, sobol_samples, lhs_samples)
-    responses = chosen_names(responses, PERFORMANCE, "responses")
+    responses = chosen_names(responses, default_responses(rates), "responses")
     factors = chosen_names(factors, STEERING_AXIS_FACTORS, "factors")
     check_apart(responses, factors)
     for name in [*responses, *factors]:
@@ -220,6 +257,7 @@ def analyze(
     factors = [c for c in factors if c not in constant]
     responses = [c for c in responses if c not in constant]
 
+    step(f"correlations of {len(factors)} design factors and {len(responses)} performance parameters")
     pearson = ok[factors + responses].corr()
     sdf, spp = pearson.loc[factors, factors], pearson.loc[responses, responses]
     result = Analysis(
@@ -229,14 +267,18 @@ def analyze(
         castor_levels=pd.DataFrame(), data=ok, constant=constant,
         singular={"sdf": _singular(sdf), "spp": _singular(spp)}, proportional=_proportional(pearson),
         design="thesis512" if (r := thesis_design_range(df)) else None, design_range_mm=r,
-        with_model=with_model,
+        with_model=with_model, rates=rates, n_not_centring=_not_centring(ok),
     )  # fmt: skip
-    _thesis_models(result, degree)
+    _thesis_models(result, degree, step)
+    step("the models on castor and castor trail, and per castor level")
     _castor_trail_model(result)
     _castor_level_models(result)
     if with_model:
+        step("the model's sensitivities (local, Sobol, extended factors, both conventions)")
         parts = run_model(ok, factors, responses, result.design, problem, sobol_samples, lhs_samples, seed)
-        result.local, result.sobol, result.extended = parts.local, parts.sobol, parts.extended
+        # the local sensitivities of the performance studied, in its order
+        result.local = None if parts.local is None else parts.local.loc[responses]
+        result.sobol, result.extended = parts.sobol, parts.extended
         result.thesis_comparison = parts.thesis_comparison
         result.skipped += parts.skipped
     else:
@@ -248,10 +290,18 @@ def analyze(
     return result
 
 
-def _thesis_models(a: Analysis, degree: int):
+def _not_centring(ok: pd.DataFrame) -> int | None:
+    """How many analysed rows are marked not centring (``centring`` false); None without the column."""
+    if "centring" not in ok.columns:
+        return None
+    return int((ok["centring"].astype("boolean") == False).sum())  # noqa: E712 (NA is neither)
+
+
+def _thesis_models(a: Analysis, degree: int, step):
     """Per response the thesis' eliminated polynomial (Tables 5.2, 5.3)."""
     models = []
-    for r in a.responses:
+    for i, r in enumerate(a.responses):
+        step(f"the thesis' models, degree {degree}, backward elimination ({i + 1}/{len(a.responses)}: {r})")
         used, fit = _fit_polynomial(a.data, a.factors, r, degree)
         a.model_tables[r] = fit.table
         models.append({**fit.summary(), "degree": used, "removed": len(fit.removed)})

@@ -15,9 +15,9 @@ import pandas as pd
 
 from suspopt import corners
 from suspopt.core.geometry import STEERING_AXIS_FACTORS
+from suspopt.core.units import DEFAULT_RATE_FORM
 from suspopt.corners.hardpoints import offsets_of
 from suspopt.errors import ProblemError
-from suspopt.model.performance import PERFORMANCE
 from suspopt.statistics.regression import cv_r2_columns, design_matrix, too_many_terms, vif
 from suspopt.statistics.table import (
     ALL_OFFSETS,
@@ -26,6 +26,7 @@ from suspopt.statistics.table import (
     check_apart,
     chosen_names,
     converged_rows,
+    default_responses,
     is_constant,
     numeric_column,
 )
@@ -252,6 +253,7 @@ def cross_type(
     degrees=CROSS_DEGREES,
     problems: dict | None = None,
     with_model: bool = False,
+    rates: str = DEFAULT_RATE_FORM,
 ) -> CrossType:
     """The pooled study of several sweeps with the suspension type as a factor, and the test of the
     thesis' hypothesis: each SPP's regression on the design factors fitted on one type, predicting
@@ -262,9 +264,12 @@ def cross_type(
     tables : dict
         label -> sweep table (at least two); a label names the population (its suspension type).
     responses, factors : list of str, optional
-        SPPs to explain (default all seven) and the design factors (default the six steering-axis
-        factors). The "extended" set adds steering arm and roll-centre height (columns of every
-        sweep table) and, with ``with_model``, camber gain and bump steer.
+        SPPs to explain (default every one, each rate in the form ``rates``, "per_deg" or
+        "per_mps2") and the design factors (default the six steering-axis factors). The
+        "extended" set adds steering arm and roll-centre height (columns of every sweep table)
+        and, with ``with_model``, camber gain and bump steer.
+    rates : {"per_deg", "per_mps2"}
+        The form of the rates studied when ``responses`` is not given.
     degrees : tuple of int
         Polynomial degrees of the models, of 1 and 2 (see :data:`CROSS_DEGREES`).
     problems : dict, optional
@@ -290,7 +295,7 @@ def cross_type(
         raise ProblemError(
             "with_model=True runs the model and needs every sweep's problem (problems={label: ...})"
         )
-    responses = chosen_names(responses, PERFORMANCE, "responses")
+    responses = chosen_names(responses, default_responses(rates), "responses")
     factors = chosen_names(factors, STEERING_AXIS_FACTORS, "factors")
     check_apart(responses, factors)
     extra = [*GEOMETRY_FACTORS, *(GAIN_FACTORS if with_model else ())]

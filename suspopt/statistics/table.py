@@ -11,8 +11,10 @@ import numpy as np
 import pandas as pd
 
 from suspopt import corners
+from suspopt.core.units import DEFAULT_RATE_FORM, RATE_FORMS
 from suspopt.corners.hardpoints import THESIS_FACTORS
 from suspopt.errors import ProblemError
+from suspopt.model.performance import PERFORMANCE
 
 ALL_OFFSETS = frozenset(o for spec in corners.every() for o in spec.offsets)  # every type's
 # Factors beside the design factors: geometry every sweep table holds, and the kinematic gains
@@ -47,6 +49,15 @@ def chosen_names(names, default, keyword: str) -> list:
             raise ProblemError(f"{keyword}: {name} is named twice; name each once")
         seen.add(name)
     return names
+
+
+def default_responses(rates: str = DEFAULT_RATE_FORM) -> list:
+    """The performance parameters an analysis studies unless told: every one, each rate in the
+    form ``rates`` ("per_deg" or "per_mps2") only."""
+    if rates not in RATE_FORMS:
+        raise ProblemError(f"rates: must be one of {', '.join(RATE_FORMS)}, got {rates!r}")
+    other = next(f for f in RATE_FORMS if f != rates)
+    return [p for p in PERFORMANCE if not p.endswith(f"_N_{other}")]
 
 
 def check_apart(responses, factors) -> None:
