@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import sys
 import time
+import warnings
 from pathlib import Path
 
 from suspopt.cli.common import output_dir
+from suspopt.core.units import DEFAULT_RATE_FORM, RATE_FORMS
 from suspopt.errors import ProblemError
 
 
@@ -47,6 +49,10 @@ def add_parser(subparsers):
                    help="also run the model on RESULTS_DIR/problem.toml: local and Sobol sensitivities, "
                         "extended factors, a +-20 mm Latin hypercube, both conventions; across types: "
                         "camber gain and bump steer of every row as extra factors")  # fmt: skip
+    p.add_argument("--rates", choices=RATE_FORMS, default=DEFAULT_RATE_FORM,
+                   help="the form of the on-centre and drop rates studied: per degree of slip (the "
+                        "thesis', default) or per m/s² of lateral acceleration; the two are proportional "
+                        "over a sweep, so one is analysed")  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="no step lines on a terminal, no closing line")
     return p
 
@@ -85,15 +91,15 @@ def run(args) -> int:
         raise ProblemError(f"--responses, --factors: {both[0]} is in both; give it in one")
     results = [Path(r) for r in args.results] if several else Path(args.results[0])
     return analyze_dir(results, Path(args.out) if args.out else None, responses, factors, degree,
-                       quiet=args.quiet, with_model=args.with_model)  # fmt: skip
+                       quiet=args.quiet, with_model=args.with_model, rates=args.rates)  # fmt: skip
 
 
 def analyze_dir(results, out: Path | None, responses=None, factors=None, degree=4, quiet=False,
-                with_model=False) -> int:  # fmt: skip
+                with_model=False, rates=DEFAULT_RATE_FORM) -> int:  # fmt: skip
     """One sweep directory (a Path): its analysis, by default into RESULTS_DIR/analysis. Several (a
     list of Paths): the pooled study and the cross-type test into ``out`` (``degree``: at most 2)."""
     from suspopt.io.problem import load_problem
-    from suspopt.io.sweep_results import PROBLEM_FILE, read_table, table_path
+    from suspopt.io.sweep_results import PROBLEM_FILE, read_table, sweep_summary, table_path
     from suspopt.report.analysis import write_report
     from suspopt.statistics.analysis import analyze
 
@@ -114,33 +120,35 @@ def analyze_dir(results, out: Path | None, responses=None, factors=None, degree=
     step(f"reading {len(tables)} sweep table{'s' if several else ''}")
     frames = [read_table(table) for table in tables]
     if several:
-        return _cross_type(dirs, tables, frames, out, responses, factors, degree, quiet, with_model, step)
+        return _cross_type(dirs, tables, frames, out, responses, factors, degree, quiet, with_model, step,
+                           rates)  # fmt: skip
     (table,), (df,) = tables, frames
     problem = load_problem(results / PROBLEM_FILE) if with_model else None
     model = " and the model's sensitivities" if with_model else ""
     step(f"the statistics of {len(df)} configurations{model}")
     try:
         analysis = analyze(df, responses=responses, factors=factors, degree=degree, problem=problem,
-                           with_model=with_model)  # fmt: skip
+                           with_model=with_model, rates=rates, progress=step)  # fmt: skip
     except ProblemError as exc:
         raise ProblemError(f"{table}: {exc}") from None
     finally:
         step.done()
-    step("writing the report")
-    write_report(analysis, out, source=str(table))
+    step("the figures and the report")
+    write_report(analysis, out, source=str(table), summary=sweep_summary(results))
     step.done()
     if not quiet:
         print(f"analysed {len(df) - analysis.n_failed} of {len(df)} configurations -> {out / 'report.html'}")
     return 0
 
 
-def _cross_type(dirs, tables, frames, out, responses, factors, degree, quiet, with_model, step) -> int:
+def _cross_type(dirs, tables, frames, out, responses, factors, degree, quiet, with_model, step,
+                rates) -> int:  # fmt: skip
     """The pooled study of several sweeps, each population labelled by its problem's suspension type
     (or the type its offsets are of, or its folder)."""
     from suspopt.io.problem import load_problem
     from suspopt.io.sweep_results import PROBLEM_FILE, population_labels, suspension_type
     from suspopt.report.analysis import write_cross_type_report
-    from suspopt.statistics.analysis import cross_type, suspension_of_table
+    from suspopt.statistics.analysis import collected_warnings, cross_type, suspension_of_table
 
     kinds = [
         suspension_type(d, suspension_of_table(df) or d.name) for d, df in zip(dirs, frames, strict=True)
@@ -150,16 +158,23 @@ def _cross_type(dirs, tables, frames, out, responses, factors, degree, quiet, wi
                 if (d / PROBLEM_FILE).exists()}  # fmt: skip
     step(f"the cross-type study of {len(frames)} populations")
     try:
-        study = cross_type(
-            dict(zip(labels, frames, strict=True)), responses=responses, factors=factors,
-            degrees=tuple(range(1, min(degree, 2) + 1)), problems=problems, with_model=with_model,
-        )  # fmt: skip
+        with warnings.catch_warnings(record=True) as caught:  # into the report, not onto the console
+            warnings.simplefilter("always")
+            study = cross_type(
+                dict(zip(labels, frames, strict=True)), responses=responses, factors=factors,
+                degrees=tuple(range(1, min(degree, 2) + 1)), problems=problems, with_model=with_model,
+                rates=rates,
+            )  # fmt: skip
     except ProblemError as exc:
         raise ProblemError(f"{', '.join(map(str, tables))}: {exc}") from None
     finally:
         step.done()
+    study.notes += [f"{w['count']} × {w['category']} while fitting: {w['message']}"
+                    for w in collected_warnings(caught)]  # fmt: skip
     step("writing the report")
-    write_cross_type_report(study, out, {lb: str(t) for lb, t in zip(labels, tables, strict=True)})
+    with warnings.catch_warnings(record=True):  # a figure's warning has nowhere useful to go
+        warnings.simplefilter("always")
+        write_cross_type_report(study, out, {lb: str(t) for lb, t in zip(labels, tables, strict=True)})
     step.done()
     if not quiet:
         sizes = ", ".join(f"{lb}: {len(f)} configurations" for lb, f in zip(labels, frames, strict=True))
