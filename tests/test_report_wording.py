@@ -118,7 +118,9 @@ def test_round_off_is_not_variation():
 def test_proportional_responses_make_the_determinant_zero_in_words(tmp_path):
     df = synthetic_table()
     df["on_centre_rate_N_per_mps2"] = 2.3 * df["on_centre_rate_N_per_deg"]  # exact multiple
-    a = analyze(df, degree=1)
+    # both forms of the rate asked for (by default an analysis studies one)
+    a = analyze(df, degree=1, responses=["max_rack_force_N", "on_centre_rate_N_per_deg",
+                                         "on_centre_rate_N_per_mps2"])  # fmt: skip
     assert a.singular == {"sdf": False, "spp": True}
     md = _report(a, tmp_path)
     assert "of the performance block zero to working precision (computed " in md
@@ -189,7 +191,7 @@ def test_without_the_model_the_report_says_what_was_skipped(tmp_path):
     assert "This analysis reads the table only. Not computed, because they run the model: exact local" in md
     assert "`suspopt analyze RESULTS_DIR --with-model`" in md
     assert "analyze(table, problem=problem, with_model=True)" in md
-    assert "## 5." not in md and "## 8." not in md
+    assert "## Exact local sensitivities" not in md and "## Against the thesis" not in md
 
 
 def test_with_model_needs_the_problem():

@@ -94,10 +94,10 @@ def castor_levels(
     return save(fig, path, tight=True)
 
 
-def local_sensitivity(local: pd.DataFrame, path: Path) -> Path:
-    """Bars of the local sensitivities of rack force and on-centre rate to each coordinate."""
-    fig, axes = new_figure(2, 1, figsize=(11, 6.5))
-    for ax, r in zip(axes, ("max_rack_force_N", "on_centre_rate_N_per_deg"), strict=True):
+def local_sensitivity(local: pd.DataFrame, rows, path: Path) -> Path:
+    """Bars of the local sensitivities of the performance parameters ``rows`` to each coordinate."""
+    fig, axes = new_figure(len(rows), 1, figsize=(11, 3.25 * len(rows)), squeeze=False)
+    for ax, r in zip(axes[:, 0], rows, strict=True):
         v = local.loc[r]
         ax.bar(range(len(v)), v.to_numpy(), color=["tab:red" if x < 0 else "tab:blue" for x in v])
         ax.set_xticks(range(len(v)), [c.replace("_mm", "") for c in v.index], rotation=60, fontsize=7)
