@@ -139,3 +139,27 @@ def test_heading_id_rule():
 def test_a_missing_image_is_a_clear_error(tmp_path):
     with pytest.raises(FileNotFoundError, match=r"'gone\.png'.*" + re.escape(str(tmp_path))):
         md_html("# R\n\n![lost](gone.png)\n", tmp_path)
+
+
+def test_cross_type_report_gives_the_verdict_first_and_captions_everything(tmp_path):
+    import numpy as np
+    from test_cross_type import population, study
+
+    from suspopt.report.cross_type import write_cross_type_report
+
+    a = population(120, centre=np.zeros(6), seed=3)
+    b = population(120, centre=np.zeros(6), level=400.0, seed=4)
+    write_cross_type_report(study(a, b, degrees=(1,)), tmp_path)
+    md = (tmp_path / "report.md").read_text()
+    heads = re.findall(r"(?m)^## (.*)$", md)
+    assert heads[0] == "1. What holds and what does not" and heads[1:] == [
+        "2. The populations", "3. Pooled, with the suspension type as a factor",
+        "4. Fitted on one type, predicting the other",
+    ]  # fmt: skip
+    # the verdict sentence comes before any evidence table
+    assert md.index("Holds up to a level shift") < md.index("\n|")
+    html = (tmp_path / "report.html").read_text()
+    tables = html.count("<table>")
+    assert tables >= 4 and html.count('</table></div>\n<p class="caption">Table ') == tables
+    assert re.findall(r'<p class="caption">Table (\d+)\.', html) == [str(i) for i in range(1, tables + 1)]
+    assert html.count("<figure>") == 1 and "<figcaption>Figure 1. max_rack_force_N" in html

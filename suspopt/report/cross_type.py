@@ -1,6 +1,7 @@
 """Writing a :class:`~suspopt.statistics.cross_type.CrossType`: the study across suspension types as
-CSV tables, a figure, report.md and report.html. Each section of the report is one function,
-returning its lines."""
+CSV tables, a figure, report.md and report.html. The verdict comes first, the evidence after it.
+Each section of the report is one function, returning its lines; every table and figure has a
+numbered caption under it."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import numpy as np
 from suspopt import corners
 from suspopt.core.units import unit_of
 from suspopt.figures.cross_type import out_of_type_prediction
-from suspopt.report.markdown import md_table, write_md_html
+from suspopt.report.markdown import Captions, md_table, write_md_html
 from suspopt.statistics.cross_type import COLLINEAR_VIF, TRANSFER_R2, VERDICTS
 
 RUNAWAY_R2 = -100.0  # an out-of-type R² below this, level removed: the prediction has left the data
@@ -57,12 +58,13 @@ def write_cross_type_report(ct, out_dir, sources: dict | None = None) -> dict:
     ct.ranges.to_csv(out / "ranges.csv")
     ct.data.to_csv(out / "cross_type_rows.csv", index=False)
     figs = {"cross_type": _figure(ct, out)}
+    cap = Captions()
     md = [
         *_header(ct, sources or {}),
-        *_populations(ct),
-        *_pooled(ct),
-        *_transfer(ct),
-        *_verdicts(ct),
+        *_verdicts(ct, cap),
+        *_populations(ct, cap),
+        *_pooled(ct, cap),
+        *_transfer(ct, cap),
     ]
     write_md_html(out, md, ct.notes)
     return figs
@@ -126,13 +128,15 @@ def _summary(ct) -> str:
     )
 
 
-def _populations(ct) -> list:
-    """Section 1: how far the types' ranges overlap, how their problems differ, the ranges."""
-    md = ["## 1. The populations", "", _ranges_reading(ct), ""]
+def _populations(ct, cap: Captions) -> list:
+    """Section 2: how far the types' ranges overlap, how their problems differ, the ranges."""
+    md = ["## 2. The populations", "", _ranges_reading(ct), ""]
     differences = _differences_reading(ct)
     if differences:
-        md += [differences, "", md_table(ct.differences, 4), ""]
-    return md + [md_table(ct.ranges, 4), ""]
+        md += [differences, "", md_table(ct.differences, 4), "",
+               cap.table("The problem settings that differ between the sweeps."), ""]  # fmt: skip
+    return md + [md_table(ct.ranges, 4), "",
+                 cap.table("The range of every design factor in each type's analysed rows."), ""]  # fmt: skip
 
 
 def _ranges_reading(ct) -> str:
@@ -189,8 +193,8 @@ def _differences_reading(ct) -> str | None:
     )
 
 
-def _pooled(ct) -> list:
-    """Section 2: the pooled models, with the type as a factor."""
+def _pooled(ct, cap: Captions) -> list:
+    """Section 3: the pooled models, with the type as a factor."""
     p, resp, low = ct.pooled, ct.responses[0], min(ct.degrees)
     row = p[(p["factor_set"] == "design") & (p["degree"] == low) & (p["response"] == resp)].iloc[0]
     effects = "; ".join(
@@ -215,8 +219,13 @@ def _pooled(ct) -> list:
         f"an indicator per type ({effects}); {slopes}."
     )
     shown = [c for c in ct.pooled.columns if c not in ("n",)]
-    return ["## 2. Pooled, with the suspension type as a factor", "", reading, "",
-            md_table(ct.pooled[shown], 4, index=False), ""]  # fmt: skip
+    caption = cap.table(
+        "The pooled models: R² without the type, with an indicator per type (and cross-validated) and with "
+        "every coefficient free per type; the indicators' effects and standard errors; the F test of the "
+        "separate slopes."
+    )
+    return ["## 3. Pooled, with the suspension type as a factor", "", reading, "",
+            md_table(ct.pooled[shown], 4, index=False), "", caption, ""]  # fmt: skip
 
 
 DEFINITION = (
@@ -232,10 +241,10 @@ TRANSFER_COLUMNS = ["fitted_on", "predicts", "factor_set", "degree", "response",
                     "r2_out", "r2_out_shifted", "bias", "cv_r2_own"]  # fmt: skip
 
 
-def _transfer(ct) -> list:
-    """Section 3: every model fitted on one type, predicting the other."""
+def _transfer(ct, cap: Captions) -> list:
+    """Section 4: every model fitted on one type, predicting the other."""
     t = ct.transfer
-    md = ["## 3. Fitted on one type, predicting the other", "", DEFINITION, ""]
+    md = ["## 4. Fitted on one type, predicting the other", "", DEFINITION, ""]
     for rr in ct.responses:
         md += [f"### {rr}", ""]
         for fs in dict.fromkeys(t["factor_set"]):
@@ -249,8 +258,16 @@ def _transfer(ct) -> list:
                 ]
     if len(set(t["factor_set"])) > 1:
         md += [_extra_reading(ct), ""]
-    return md + ["![out-of-type prediction](cross_type.png)", "",
-                 md_table(t[TRANSFER_COLUMNS], 4, index=False), ""]  # fmt: skip
+    figure = cap.figure(
+        f"{ct.responses[0]} predicted by the degree-{min(ct.degrees)} model fitted on the other type, against its "
+        "simulated value: a row per direction, a column per factor set; the dashed line is a perfect prediction."
+    )
+    table = cap.table(
+        "Every model fitted on one type and predicting the other: R² on its own rows (and cross-validated), "
+        "out of type, out of type with the level removed, the mean error, and the predicted type's own model."
+    )
+    return md + ["![out-of-type prediction](cross_type.png)", "", figure, "",
+                 md_table(t[TRANSFER_COLUMNS], 4, index=False), "", table, ""]  # fmt: skip
 
 
 def _r2_words(v: float, other: str) -> str:
@@ -290,10 +307,10 @@ def _extra_reading(ct) -> str:
     return f"The extra factors, degree {low}, out-of-type R² of {resp} ({order}): {'; '.join(parts)}."
 
 
-def _verdicts(ct) -> list:
-    """Section 4: the relations by verdict, and the verdicts as a table."""
+def _verdicts(ct, cap: Captions) -> list:
+    """Section 1, the answer: the relations by verdict, and the verdicts as a table."""
     v, limit = ct.verdicts, f"{TRANSFER_R2:g}"
-    md = ["## 4. What holds and what does not", ""]
+    md = ["## 1. What holds and what does not", ""]
     for verdict in ("holds", "holds one way", "holds up to a level shift", "does not hold"):
         rows = v[v["verdict"] == verdict]
         if len(rows):
@@ -305,4 +322,5 @@ def _verdicts(ct) -> list:
         index="response", columns=["factor_set", "degree"], values="verdict", aggfunc="first", sort=False
     )
     table.columns = [f"{fs}, degree {deg}" for fs, deg in table.columns]
-    return md + [md_table(table, 4), ""]
+    caption = cap.table("The verdict for each response, factor set and degree, as defined above.")
+    return md + [md_table(table, 4), "", caption, ""]
