@@ -5,7 +5,8 @@ the envelope theorem gives dF*/dp = dF/dp at ay* (dF/day = 0 there), and the imp
 theorem on dF/day = 0 gives d ay*/dp = -(d²F/day dp) / (d²F/day²).
 
 Global: first-order and total Sobol indices by the Saltelli (2010) first-order and Jansen (1999)
-total estimators on A, B and the column-swapped matrices A_B^(i), from scrambled Sobol points.
+total estimators on A, B and the column-swapped matrices A_B^(i), from scrambled Sobol points, with
+bootstrap confidence intervals.
 """
 
 from __future__ import annotations
@@ -36,19 +37,40 @@ def saltelli_matrices(d: int, n: int, seed: int = 0):
     return a, b, ab
 
 
-def sobol_indices(fa: np.ndarray, fb: np.ndarray, fab: list) -> pd.DataFrame:
-    """First (S1) and total (ST) indices from model values on A, B and each A_B^(i)."""
+BOOTSTRAP = 200  # bootstrap replicates for the confidence intervals of the Sobol indices
+
+
+def sobol_indices(fa: np.ndarray, fb: np.ndarray, fab: list, resamples: int = BOOTSTRAP, seed: int = 0):
+    """First (S1) and total (ST) indices from model values on A, B and each A_B^(i), with their 95 %
+    confidence intervals.
+
+    ``S1_conf`` and ``ST_conf`` are half-widths, as SALib's ``*_conf``: half the distance between the
+    2.5 and 97.5 percentiles of the index over ``resamples`` bootstrap replicates, each of which
+    draws the n base rows (the same rows of A, B and every A_B^(i)) with replacement (seeded by
+    ``seed``). An index is >= 0 by definition; an estimate below 0 is the estimator's noise.
+    """
     var = np.var(np.concatenate([fa, fb]), ddof=1)
     s1 = [float(np.mean(fb * (f - fa)) / var) for f in fab]
     st = [float(0.5 * np.mean((fa - f) ** 2) / var) for f in fab]
-    return pd.DataFrame({"S1": s1, "ST": st})
+    rows = np.random.default_rng(seed).integers(0, len(fa), size=(resamples, len(fa)))
+    a, b = fa[rows], fb[rows]
+    var_b = np.var(np.concatenate([a, b], axis=1), ddof=1, axis=1)
+
+    def half_width(estimates):
+        lo, hi = np.percentile(estimates, [2.5, 97.5])
+        return float(hi - lo) / 2
+
+    s1_conf = [half_width(np.mean(b * (f[rows] - a), axis=1) / var_b) for f in fab]
+    st_conf = [half_width(0.5 * np.mean((a - f[rows]) ** 2, axis=1) / var_b) for f in fab]
+    return pd.DataFrame({"S1": s1, "S1_conf": s1_conf, "ST": st, "ST_conf": st_conf})
 
 
 def global_indices(evaluate_rows, names, ranges_mm, n: int = 512, seed: int = 0):
     """Sobol indices of every column of ``evaluate_rows(offsets DataFrame) -> DataFrame``.
 
     ``ranges_mm`` gives (low, high) per factor. Rows where the model failed (NaN) are dropped from
-    all matrices together. Returns a long DataFrame: response, factor, S1, ST.
+    all matrices together. Returns a long DataFrame: response, factor, S1, S1_conf, ST, ST_conf,
+    samples (the ``*_conf`` are the half-widths of bootstrap 95 % intervals, see :func:`sobol_indices`).
     """
     d = len(names)
     a, b, ab = saltelli_matrices(d, n, seed)
@@ -61,7 +83,7 @@ def global_indices(evaluate_rows, names, ranges_mm, n: int = 512, seed: int = 0)
     for response in values.columns:
         v = values[response].to_numpy(float).reshape(len(blocks), n)
         good = np.isfinite(v).all(axis=0)
-        idx = sobol_indices(v[0, good], v[1, good], [v[2 + i, good] for i in range(d)])
+        idx = sobol_indices(v[0, good], v[1, good], [v[2 + i, good] for i in range(d)], seed=seed)
         idx.insert(0, "factor", list(names))
         idx.insert(0, "response", response)
         idx["samples"] = int(good.sum())
