@@ -70,3 +70,20 @@ def test_the_point_estimates_do_not_depend_on_the_bootstrap():
     other = sobol_indices(fa, fb, fab, resamples=20, seed=7)
     assert one[["S1", "ST"]].equals(other[["S1", "ST"]])
     assert not one["S1_conf"].equals(other["S1_conf"])
+
+
+def test_the_figure_reads_at_report_width_with_and_without_intervals(tmp_path):
+    from matplotlib.image import imread
+
+    from suspopt.figures.analysis import sobol_indices as figure
+
+    rows = [{"response": r, "factor": f"offset_{i}_mm", "S1": 0.1 * i - 0.05, "ST": 0.1 * i + 0.02,
+             "S1_conf": 0.03, "ST_conf": 0.02} for r in ("a", "b", "c") for i in range(6)]  # fmt: skip
+    sobol = pd.DataFrame(rows)
+    with_ci = imread(figure(sobol, tmp_path / "ci.png"))
+    without = imread(figure(sobol.drop(columns=["S1_conf", "ST_conf"]), tmp_path / "plain.png"))
+    # three responses in two columns of about 4.6 in: some 1000 px wide at the figures' dpi, taller
+    # than one row of panels
+    for image in (with_ci, without):
+        height, width = image.shape[:2]
+        assert 900 <= width <= 1200 and height > 0.6 * width

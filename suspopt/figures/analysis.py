@@ -108,18 +108,35 @@ def local_sensitivity(local: pd.DataFrame, path: Path) -> Path:
 
 
 def sobol_indices(sobol: pd.DataFrame, path: Path) -> Path:
-    """First-order and total Sobol indices per offset, one panel per response."""
+    """First-order and total Sobol indices per offset: one panel per response (two columns), the
+    factors sorted by their total index, largest on top, with the 95 % intervals as error bars when
+    ``sobol`` has ``S1_conf`` and ``ST_conf``. When any first-order estimate is below 0, the title
+    says that such an estimate is the estimator's noise."""
     resps = list(dict.fromkeys(sobol["response"]))
-    fig, axes = new_figure(1, len(resps), figsize=(3.2 * len(resps), 3.8), sharey=True, squeeze=False)
-    axes = axes[0]
-    for ax, r in zip(axes, resps, strict=True):
-        d = sobol[sobol["response"] == r]
-        xs = np.arange(len(d))
-        ax.bar(xs - 0.2, d["S1"], 0.4, label="first order")
-        ax.bar(xs + 0.2, d["ST"], 0.4, label="total")
-        ax.set_xticks(xs, [f.replace("_mm", "") for f in d["factor"]], rotation=70, fontsize=7)
-        ax.set_title(r, fontsize=8)
-        ax.grid(alpha=0.4, axis="y")
-    axes[0].legend(fontsize=7)
-    fig.suptitle("Global (Sobol) sensitivity to the hardpoint offsets over the sweep's range")
+    cols = min(2, len(resps))
+    rows = -(-len(resps) // cols)
+    panel_h = 1.0 + 0.32 * sobol["factor"].nunique()
+    fig, axes = new_figure(rows, cols, figsize=(4.6 * cols, panel_h * rows + 0.8), squeeze=False)
+    conf = {"S1_conf", "ST_conf"} <= set(sobol.columns)
+    for k, ax in enumerate(axes.flat):
+        if k >= len(resps):
+            ax.set_axis_off()
+            continue
+        d = sobol[sobol["response"] == resps[k]].sort_values("ST", kind="stable")
+        ys = np.arange(len(d))
+        for col, shift, label, colour in (("ST", 0.2, "total", "C1"), ("S1", -0.2, "first order", "C0")):
+            ax.barh(ys + shift, d[col], 0.38, xerr=d[f"{col}_conf"] if conf else None, label=label,
+                    color=colour, capsize=2, error_kw={"lw": 0.8})  # fmt: skip
+        ax.axvline(0, color="k", lw=0.8)
+        ax.set_yticks(ys, [f.replace("_mm", "") for f in d["factor"]], fontsize=8)
+        ax.tick_params(axis="x", labelsize=8)
+        ax.set_title(resps[k], fontsize=9)
+        ax.grid(alpha=0.4, axis="x")
+    axes.flat[0].legend(fontsize=8, loc="lower right")
+    title = "Global (Sobol) sensitivity to the hardpoint offsets over the sweep's range"
+    if conf:
+        title += ", with 95 % bootstrap intervals"
+    if (sobol["S1"] < 0).any():
+        title += "\nA first-order estimate below 0 is the estimator's noise: an index is ≥ 0 by definition."
+    fig.suptitle(title, fontsize=10)
     return save(fig, path, tight=True)
