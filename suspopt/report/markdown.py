@@ -87,7 +87,7 @@ th{background:#f0f0f0}
 tr>:first-child{position:sticky;left:0;background:#fff;text-align:left;box-shadow:1px 0 0 #ccc}
 tr>th:first-child{background:#f0f0f0}
 figure{margin:1.5em 0}
-img{display:block;max-width:100%;height:auto}
+img{display:block;max-width:100%;height:auto;margin:0 auto}
 figcaption,p.caption{font-size:.9em;color:#444;margin-top:.3em}
 @media print{
 @page{margin:15mm}
