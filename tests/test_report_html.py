@@ -163,3 +163,19 @@ def test_cross_type_report_gives_the_verdict_first_and_captions_everything(tmp_p
     assert tables >= 4 and html.count('</table></div>\n<p class="caption">Table ') == tables
     assert re.findall(r'<p class="caption">Table (\d+)\.', html) == [str(i) for i in range(1, tables + 1)]
     assert html.count("<figure>") == 1 and "<figcaption>Figure 1. max_rack_force_N" in html
+
+
+def test_table_cells_are_literal_text(tmp_path):
+    import pandas as pd
+
+    from suspopt.report.markdown import md_table
+
+    term = "(castor_deg-3.254)*(castor_trail_mm-16.36)*(kpi_deg-13.03)"
+    odd = "a|b `c` d\\e"
+    html = md_html(md_table(pd.DataFrame({"estimate": [1.5, 2.5]}, index=[term, odd])), tmp_path)
+    tree = Tree()
+    tree.feed(html)
+    cells = [d for parents, d in tree.text if parents[-1:] == ("td",)]
+    # a product of three factors, not "castor_trail_mm-16.36" in italics; a pipe, not a new cell
+    assert cells == [term, "1.5000", odd, "2.5000"]
+    assert tree.find("em") == [] and tree.find("code") == []

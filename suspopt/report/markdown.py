@@ -37,14 +37,22 @@ def _cells(df: pd.DataFrame, digits: int) -> pd.DataFrame:
     return shown
 
 
+MD_MARKS = re.compile(r"([\\*`|])")  # read as emphasis, code or a cell border inside a table
+
+
+def _literal(cell) -> str:
+    """A cell's text with the Markdown marks escaped: a term ``a*b*c`` stays a product, not emphasis."""
+    return MD_MARKS.sub(r"\\\1", str(cell))
+
+
 def md_table(df: pd.DataFrame, digits: int = 4, index: bool = True) -> str:
     """A Markdown table of ``df`` (with its index as the first column unless ``index`` is false)."""
     d = _cells(df, digits)
     if index:
         d = d.reset_index()
-    head = "| " + " | ".join(map(str, d.columns)) + " |"
+    head = "| " + " | ".join(map(_literal, d.columns)) + " |"
     rule = "|" + "|".join("---" for _ in d.columns) + "|"
-    rows = ["| " + " | ".join(map(str, r)) + " |" for r in d.to_numpy()]
+    rows = ["| " + " | ".join(map(_literal, r)) + " |" for r in d.to_numpy()]
     return "\n".join([head, rule, *rows])
 
 
@@ -94,7 +102,8 @@ figcaption,p.caption{font-size:.9em;color:#444;margin-top:.3em}
 body{max-width:none;margin:0;padding:0;font-size:10pt}
 .table-scroll{overflow:visible}
 table{font-size:7pt;width:100%}
-td,th{white-space:normal;overflow-wrap:anywhere;padding:1px 3px}
+td,th{padding:1px 3px}
+th,tr>:first-child{white-space:normal;overflow-wrap:anywhere}
 tr>:first-child{position:static;box-shadow:none}
 *{background:transparent!important;color:#000!important}
 h1,h2,h3{break-after:avoid}
