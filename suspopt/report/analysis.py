@@ -175,7 +175,7 @@ def _header(a, source: str, summary: dict) -> list:
         f"{a.n_rows} configurations: {analysed} analysed, {a.n_failed} left out because their evaluation "
         f"failed (converged = false)"
     )
-    if a.n_not_centring is not None:
+    if a.n_not_centring:
         rows += (
             f", {a.n_not_centring} of the analysed not centring at every lateral acceleration of the curve "
             "(kept: their numbers are valid, but the wheel pulls into the turn somewhere on the curve)"
@@ -258,7 +258,8 @@ def _thesis_finding(a) -> str:
     tc = a.thesis_comparison
     if "published" not in tc:
         return ""
-    return _thesis_lead(a).replace("This is the thesis' design (thesis512)", "The sweep is the thesis' design;")
+    lead = _thesis_lead(a)
+    return "The sweep is the thesis' design (thesis512): w" + lead[lead.index("With the thesis") + 1 :]
 
 
 def _contents(body: list) -> list:
@@ -539,10 +540,13 @@ def _thesis_lead(a) -> str:
             f" (the thesis swept +-10 mm, this sweep +-{a.design_range_mm:g} mm, so expect differences "
             "beyond rounding)"
         )
-    return (
-        f"This is the thesis' design (thesis512){rng}. With the thesis convention the design-factor block "
-        f"matches the published Table 5.4 to within {diff:.3f}."
-    )
+    return f"This is the thesis' design (thesis512){rng}. {_table_54_match(diff)}"
+
+
+def _table_54_match(diff: float) -> str:
+    """How the reproduced design-factor block compares with the published one (3 decimals)."""
+    match = "in every printed digit (three decimals)" if diff < 5e-4 else f"to within {diff:.3f}"
+    return f"With the thesis convention the design-factor block matches the published Table 5.4 {match}."
 
 
 def _trail_reading(a) -> str:

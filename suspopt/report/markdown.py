@@ -48,8 +48,8 @@ def _literal(cell) -> str:
 def md_table(df: pd.DataFrame, digits: int = 4, index: bool = True) -> str:
     """A Markdown table of ``df`` (with its index as the first column unless ``index`` is false)."""
     d = _cells(df, digits)
-    if index:
-        d = d.reset_index()
+    if index:  # an unnamed index gets an empty header, not pandas' "index"
+        d = d.reset_index(names=[df.index.name or ""])
     head = "| " + " | ".join(map(_literal, d.columns)) + " |"
     rule = "|" + "|".join("---" for _ in d.columns) + "|"
     rows = ["| " + " | ".join(map(_literal, r)) + " |" for r in d.to_numpy()]
