@@ -36,7 +36,9 @@ from suspopt.core.geometry import STEERING_AXIS_FACTORS
 from suspopt.errors import ProblemError, check_int
 from suspopt.model.performance import PERFORMANCE
 from suspopt.statistics.cross_type import CROSS_DEGREES, CrossType, cross_type, suspension_of_table
+from suspopt.statistics.levels import levels, partial_dependence
 from suspopt.statistics.regression import backward_elimination, design_matrix, ols, too_many_terms
+from suspopt.statistics.selection import MAX_DEGREE, estimable, recommended_models
 from suspopt.statistics.table import (
     ALL_OFFSETS,
     check_apart,
@@ -100,23 +102,9 @@ class Analysis:
     extended: pd.DataFrame | None = None
     thesis_comparison: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)
-
-
-def _castor_levels(castor: pd.Series, max_levels: int = 6) -> pd.Series:
-    """Level labels: clusters separated by clear gaps (the thesis' three castor levels), else
-    tertiles; where those collapse to one level, each of a few distinct values is a level."""
-    v = np.sort(castor.to_numpy())
-    gaps = np.diff(v)
-    if len(v) > 10 and gaps.max() > 0:
-        big = np.nonzero(gaps > 20 * np.median(gaps[gaps > 0]))[0]
-        if 1 <= len(big) < max_levels:
-            edges = [-np.inf, *((v[i] + v[i + 1]) / 2 for i in big), np.inf]
-            return pd.cut(castor, edges, labels=False)
-    levels = pd.qcut(castor, 3, labels=False, duplicates="drop")
-    distinct = np.unique(v)
-    if levels.nunique() < 2 and 2 <= len(distinct) <= max_levels:
-        return pd.Series(np.searchsorted(distinct, castor.to_numpy()), index=castor.index)
-    return levels
+    recommended: dict = field(default_factory=dict)  # response -> selection.Recommended
+    recommended_summary: pd.DataFrame = field(default_factory=pd.DataFrame)  # one row per response
+    partial_dependence: pd.DataFrame | None = None  # without castor levels: factor, value, prediction
 
 
 def level_min_rows(factors) -> int:
@@ -234,6 +222,8 @@ def analyze(
     _thesis_models(result, degree)
     _castor_trail_model(result)
     _castor_level_models(result)
+    _recommended_models(result)
+    _partial_dependence(result)
     if with_model:
         parts = run_model(ok, factors, responses, result.design, problem, sobol_samples, lhs_samples, seed)
         result.local, result.sobol, result.extended = parts.local, parts.sobol, parts.extended
@@ -285,14 +275,14 @@ def _castor_level_models(a: Analysis):
     ok, resp = a.data, a.responses[0]
     if "castor_deg" not in ok.columns or is_constant(ok["castor_deg"]):
         return
-    levels = _castor_levels(ok["castor_deg"])
-    if levels.nunique() < 2:
+    labels = levels(ok["castor_deg"])
+    if labels is None:
         return
-    a.castor_level_labels = levels
+    a.castor_level_labels = labels
     prediction = pd.Series(np.nan, index=ok.index, name=resp)
     rows = []
-    for lv in sorted(levels.dropna().unique()):
-        part = ok[levels == lv]
+    for lv in sorted(labels.unique()):
+        part = ok[labels == lv]
         if len(part) < level_min_rows(a.factors):
             continue
         used = [f for f in a.factors if not is_constant(part[f])]
@@ -312,3 +302,22 @@ def _castor_level_models(a: Analysis):
         })  # fmt: skip
     a.castor_levels = pd.DataFrame(rows)
     a.castor_level_prediction = prediction if rows else None
+
+
+def _recommended_models(a: Analysis):
+    """Per response the model chosen by cross-validation (:mod:`suspopt.statistics.selection`)."""
+    if not estimable(len(a.factors), len(a.data)):
+        a.notes.append(
+            f"no recommended models: {len(a.data)} rows are too few for a linear model on "
+            f"{len(a.factors)} design factors"
+        )
+        return
+    a.recommended = recommended_models(a.data, a.factors, a.responses, MAX_DEGREE)
+    a.recommended_summary = pd.DataFrame([m.summary() for m in a.recommended.values()]).set_index("response")
+
+
+def _partial_dependence(a: Analysis):
+    """Without castor levels: the first response's partial dependence on each factor, from its
+    recommended model."""
+    if a.castor_level_labels is None and a.recommended:
+        a.partial_dependence = partial_dependence(a.recommended[a.responses[0]].predict, a.data, a.factors)

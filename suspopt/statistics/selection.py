@@ -9,7 +9,7 @@ Beside the thesis' procedure (:mod:`suspopt.statistics.regression`, kept as its 
   is not fitted, and is named with the one or two kept terms it mostly is. The kept set is then
   trimmed, latest term first, until no VIF in it exceeds :data:`VIF_MAX` = 1 / ALIAS_TOL; every
   model fitted below is a subset of it, so none has a larger VIF.
-- Selection: per degree 1..max_degree (a degree only while its candidates are at most half the
+- Selection: per degree 1..max_degree (above 1 only while its candidates are at most half the
   rows, as for the thesis' models), backward elimination by largest p-value down to one term,
   every model on the path scored by its PRESS (the leave-one-out residuals e_i / (1 - h_ii) from
   the hat matrix, exact for OLS). The recommended model has the fewest terms among those whose
@@ -35,6 +35,7 @@ import pandas as pd
 from suspopt.core.units import unit_of
 from suspopt.statistics.regression import _term_name, cv_r2, too_many_terms, vif
 
+MAX_DEGREE = 4  # as the thesis' models
 ALIAS_TOL = 1e-6  # 1 - R² of a monomial on those kept before it below this: aliased
 VIF_MAX = 1 / ALIAS_TOL  # no term of a candidate set (hence of any model) has a larger VIF
 PRESS_MARGIN = 0.01  # the fewest terms whose PRESS is within this fraction of the best
@@ -89,7 +90,8 @@ class Recommended:
         out = np.full(len(data), est[0])
         centred = {f: data[f].to_numpy(float) - self.means[f] for f in self.factors}
         for b, p in zip(est[1:], self.powers, strict=True):
-            out = out + b * np.prod([centred[f] ** e for f, e in zip(self.factors, p, strict=True) if e], axis=0)
+            term = [centred[f] ** e for f, e in zip(self.factors, p, strict=True) if e]
+            out = out + b * np.prod(term, axis=0)
         return out
 
     def summary(self) -> dict:
@@ -99,6 +101,11 @@ class Recommended:
             "rmse_cv": self.rmse_cv, "cond": self.cond, "max_vif": self.max_vif,
             "aliased": len(self.aliased),
         }  # fmt: skip
+
+
+def estimable(k: int, n: int) -> bool:
+    """A linear model on k factors can be fitted to n rows and scored by PRESS (a residual left)."""
+    return k + 2 <= n
 
 
 def _monomials(k: int, max_degree: int) -> list:
@@ -150,8 +157,9 @@ def candidates(df: pd.DataFrame, factors, max_degree: int = 4) -> Candidates:
     centred = cols - cols.mean(axis=0)
     gram, sd = centred.T @ centred, centred.std(axis=0)
     return Candidates(
-        factors, dict(zip(factors, means.tolist(), strict=True)), dict(zip(factors, sds.tolist(), strict=True)),
-        [powers[j] for j in kept], [names[j] for j in kept], cols[:, kept],
+        factors, dict(zip(factors, means.tolist(), strict=True)),
+        dict(zip(factors, sds.tolist(), strict=True)), [powers[j] for j in kept],
+        [names[j] for j in kept], cols[:, kept],
         {names[j]: _mostly(j, before, gram, sd, names) for j, before in sorted(aliased.items())},
     )  # fmt: skip
 
@@ -232,7 +240,7 @@ def _recommend(df: pd.DataFrame, cand: Candidates, response: str, folds: int, se
     rows, orders = [], {}
     for d in sorted(set(degrees.tolist())):
         cols = np.nonzero(degrees <= d)[0]
-        if too_many_terms(len(cols), n):
+        if d > 1 and too_many_terms(len(cols), n):
             break
         press, removed = _press_path(cand.z[:, cols], y)
         orders[d] = (cols, removed)
@@ -261,16 +269,16 @@ def _fit(df, cand, response, y, chosen, path, folds, seed) -> Recommended:
                              for p in powers)])  # fmt: skip
     beta, se = model.params.to_numpy(), model.bse.to_numpy()
     table = pd.DataFrame(
-        {"estimate": beta / scale, "std_error": se / scale, "std_estimate": beta, "t": model.tvalues.to_numpy(),
-         "p": model.pvalues.to_numpy(), "vif": [np.nan, *vif(z).to_numpy()]},
+        {"estimate": beta / scale, "std_error": se / scale, "std_estimate": beta,
+         "t": model.tvalues.to_numpy(), "p": model.pvalues.to_numpy(), "vif": [np.nan, *vif(z).to_numpy()]},
         index=["Intercept", *z.columns],
     )  # fmt: skip
     a = np.column_stack([np.ones(len(y)), z.to_numpy()])
     cv = cv_r2(z, y, folds, seed)
     sst = float(((y - y.mean()) ** 2).sum())
     return Recommended(
-        response=response, unit=unit_of(response), degree=max(sum(p) for p in powers), r2=float(model.rsquared),
-        cv_r2=cv, rmse_cv=float(np.sqrt((1 - cv) * sst / len(y))),
+        response=response, unit=unit_of(response), degree=max(sum(p) for p in powers),
+        r2=float(model.rsquared), cv_r2=cv, rmse_cv=float(np.sqrt((1 - cv) * sst / len(y))),
         press_r2=float(path.loc[path["chosen"], "press_r2"].iloc[0]),
         cond=float(np.linalg.cond(a / np.linalg.norm(a, axis=0))), max_vif=float(table["vif"].max()),
         n=len(y), table=table, aliased=dict(cand.aliased), path=path, factors=list(cand.factors),
