@@ -84,13 +84,38 @@ def castor_levels(
     fig, ax = new_figure(figsize=(6, 4.4))
     for lv in levels:
         rows = labels == lv
+        castor = data.loc[rows, "castor_deg"]
         ax.scatter(prediction[rows], data.loc[rows, response], s=8, alpha=0.6,
-                   label=f"castor {data.loc[rows, 'castor_deg'].mean():.2f} deg")  # fmt: skip
+                   label=f"{castor.min():.2f}–{castor.max():.2f}° (n = {int(rows.sum())})")  # fmt: skip
     ax.set_xlabel(f"predicted {response} (all design factors, per level)")
     ax.set_ylabel(f"simulated {response}")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.4)
     ax.set_title("Models split by castor level (thesis Figure 5.5)", fontsize=9)
+    return save(fig, path, tight=True)
+
+
+def partial_dependence(
+    pd_table: pd.DataFrame, data: pd.DataFrame, response: str, unit: str, path: Path
+) -> Path:
+    """One panel per factor of ``pd_table`` (factor, value, prediction): the partial dependence of
+    ``response`` on it, with the rows of ``data`` as a rug along the axis."""
+    factors = list(dict.fromkeys(pd_table["factor"]))
+    cols = min(3, len(factors))
+    rows = -(-len(factors) // cols)
+    fig, axes = new_figure(rows, cols, figsize=(3.6 * cols, 2.9 * rows), sharey=True, squeeze=False)
+    for ax, f in zip(axes.ravel(), factors, strict=False):
+        d = pd_table[pd_table["factor"] == f]
+        ax.plot(d["value"], d["prediction"], lw=1.6)
+        ax.plot(data[f], np.zeros(len(data)), "|", color="k", alpha=0.3, ms=8,
+                transform=ax.get_xaxis_transform())  # fmt: skip
+        ax.set_xlabel(f, fontsize=8)
+        ax.grid(alpha=0.4)
+    for ax in axes[:, 0]:
+        ax.set_ylabel(f"{response} [{unit}]" if unit else response, fontsize=8)
+    for ax in axes.ravel()[len(factors):]:
+        ax.set_visible(False)
+    fig.suptitle(f"Partial dependence of {response} on each design factor (recommended model)", fontsize=9)
     return save(fig, path, tight=True)
 
 

@@ -6,9 +6,10 @@ Beside the thesis' procedure (:mod:`suspopt.statistics.regression`, kept as its 
   ``max_degree``. Their design matrix is far better conditioned than that of the raw factors.
 - Aliasing screen: in order of degree, a monomial whose part not explained by the intercept and
   the monomials kept before it is below :data:`ALIAS_TOL` (1 - R² of it on them) is *aliased*: it
-  is not fitted, and is named with the one or two kept terms it mostly is. The kept set is then
-  trimmed, latest term first, until no VIF in it exceeds :data:`VIF_MAX` = 1 / ALIAS_TOL; every
-  model fitted below is a subset of it, so none has a larger VIF.
+  is not fitted. The kept set is then trimmed, latest term first, until no VIF in it exceeds
+  :data:`VIF_MAX` = 1 / ALIAS_TOL; every model fitted below is a subset of it, so none has a larger
+  VIF. Each aliased term is named with the one or two kept terms it mostly is (the largest
+  standardised coefficients of its fit on the kept set).
 - Selection: per degree 1..max_degree (above 1 only while its candidates are at most half the
   rows, as for the thesis' models), backward elimination by largest p-value down to one term,
   every model on the path scored by its PRESS (the leave-one-out residuals e_i / (1 - h_ii) from
@@ -134,7 +135,7 @@ def candidates(df: pd.DataFrame, factors, max_degree: int = 4) -> Candidates:
     n = len(df)
     basis = np.empty((n, cols.shape[1] + 1))
     basis[:, 0] = 1 / np.sqrt(n)
-    used, kept, aliased = 1, [], {}
+    used, kept, aliased = 1, [], []
     for j in range(cols.shape[1]):
         v = cols[:, j] - cols[:, j].mean()
         ss = float(v @ v)
@@ -146,32 +147,31 @@ def candidates(df: pd.DataFrame, factors, max_degree: int = 4) -> Candidates:
             used += 1
             kept.append(j)
         else:
-            aliased[j] = list(kept)
+            aliased.append(j)
     while len(kept) > 1:  # the sequential screen does not bound the VIFs of the whole set: trim
         v = vif(pd.DataFrame(cols[:, kept])).to_numpy()
         over = np.nonzero(~(v <= VIF_MAX))[0]
         if not len(over):
             break
-        j = kept.pop(int(over[-1]))
-        aliased[j] = list(kept)
+        aliased.append(kept.pop(int(over[-1])))
     centred = cols - cols.mean(axis=0)
     gram, sd = centred.T @ centred, centred.std(axis=0)
     return Candidates(
         factors, dict(zip(factors, means.tolist(), strict=True)),
         dict(zip(factors, sds.tolist(), strict=True)), [powers[j] for j in kept],
         [names[j] for j in kept], cols[:, kept],
-        {names[j]: _mostly(j, before, gram, sd, names) for j, before in sorted(aliased.items())},
+        {names[j]: _mostly(j, kept, gram, sd, names) for j in sorted(aliased)},
     )  # fmt: skip
 
 
-def _mostly(j: int, before: list, gram: np.ndarray, sd: np.ndarray, names: list) -> tuple:
-    """The (up to) two of the columns ``before`` with the largest standardised coefficients in the
+def _mostly(j: int, kept: list, gram: np.ndarray, sd: np.ndarray, names: list) -> tuple:
+    """The (up to) two of the ``kept`` columns with the largest standardised coefficients in the
     least-squares fit of column ``j`` on them (normal equations of the centred columns)."""
-    if not before:
+    if not kept:
         return ()
-    beta = np.linalg.solve(gram[np.ix_(before, before)], gram[before, j])
-    weight = np.abs(beta) * sd[before]
-    return tuple(names[before[i]] for i in np.argsort(-weight)[:2] if weight[i] > 0)
+    beta = np.linalg.solve(gram[np.ix_(kept, kept)], gram[kept, j])
+    weight = np.abs(beta) * sd[kept]
+    return tuple(names[kept[i]] for i in np.argsort(-weight)[:2] if weight[i] > 0)
 
 
 def _press_path(z: np.ndarray, y: np.ndarray) -> tuple[list, list]:
