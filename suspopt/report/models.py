@@ -16,7 +16,7 @@ from suspopt.core.units import unit_of
 from suspopt.figures import analysis as figures
 from suspopt.report.markdown import VIF_ALIASED, md_table
 from suspopt.statistics.levels import GAP_TO_WIDTH, MIN_SHARE, PD_POINTS
-from suspopt.statistics.selection import ALIAS_TOL, MAX_DEGREE, PRESS_MARGIN, VIF_MAX
+from suspopt.statistics.selection import ALIAS_TOL, MAX_DEGREE, VIF_MAX
 
 SUMMARY_COLUMNS = ["unit", "degree", "terms", "r2", "cv_r2", "rmse_cv", "cond", "max_vif"]
 SHOWN_ALIASED_DEGREE = 2  # aliased terms up to this degree are named in the report, the rest counted
@@ -116,8 +116,8 @@ def recommended_section(a, figs: dict, cap, heading: str = "## Recommended model
         cap.table(
             f"How the model of {resp} was chosen: per highest degree, the candidates fitted, the best "
             "PRESS R² (leave-one-out) of its backward-elimination path and the terms there, and the fewest "
-            f"terms within {PRESS_MARGIN:.0%} of the best PRESS of all degrees (the rule; '*' marks the model "
-            "chosen)."
+            "terms whose PRESS is within one standard error of the best of all degrees (the rule; '*' marks "
+            "the model chosen)."
         ), "",
     ]  # fmt: skip
     return md
@@ -141,7 +141,8 @@ def _reading(a, m) -> str:
         f"{m.cond:.3g}, largest VIF {m.max_vif:.3g} (no candidate above {_sci(VIF_MAX)}). Among the monomials up "
         f"to degree {MAX_DEGREE}, {len(m.aliased)} are aliased (1 - R² on the terms before them below "
         f"{_sci(ALIAS_TOL)}) and not fitted. The degree and terms were chosen by backward elimination per degree, "
-        f"each model scored by its PRESS, and the fewest terms within {PRESS_MARGIN:.0%} of the best taken."
+        "each model scored by its PRESS (leave-one-out error), and the fewest terms whose PRESS is within one "
+        "standard error of the best taken."
     )
 
 

@@ -14,8 +14,10 @@ Beside the thesis' procedure (:mod:`suspopt.statistics.regression`, kept as its 
   rows, as for the thesis' models), backward elimination by largest p-value down to one term,
   every model on the path scored by its PRESS (the leave-one-out residuals e_i / (1 - h_ii) from
   the hat matrix, exact for OLS). The recommended model has the fewest terms among those whose
-  PRESS is within :data:`PRESS_MARGIN` (1 %) of the best over all degrees and path points (ties:
-  the lower PRESS).
+  PRESS is within :data:`SE_RULE` (one) standard error of the best over all degrees and path
+  points (ties: the lower PRESS); the standard error of a PRESS, a sum of n squared leave-one-out
+  residuals, is sqrt(n) times their standard deviation. (A fixed margin such as 1 % is not enough:
+  the path is chosen on all the rows, so the PRESS of its larger models is optimistic by more.)
 - Reported: 5-fold CV R² (:func:`~suspopt.statistics.regression.cv_r2`, the same folds as the
   thesis' models) and the RMSE of those predictions in the response's unit; the condition number
   of the model's design matrix (intercept and standardised terms, columns scaled to unit norm); its
@@ -39,7 +41,7 @@ from suspopt.statistics.regression import _term_name, cv_r2, too_many_terms, vif
 MAX_DEGREE = 4  # as the thesis' models
 ALIAS_TOL = 1e-6  # 1 - R² of a monomial on those kept before it below this: aliased
 VIF_MAX = 1 / ALIAS_TOL  # no term of a candidate set (hence of any model) has a larger VIF
-PRESS_MARGIN = 0.01  # the fewest terms whose PRESS is within this fraction of the best
+SE_RULE = 1.0  # the fewest terms whose PRESS is within this many standard errors of the best
 REFRESH = 20  # elimination steps between exact re-inversions of the Gram matrix
 
 
@@ -75,7 +77,7 @@ class Recommended:
     n: int
     table: pd.DataFrame  # index: Intercept and terms; estimate, std_error, std_estimate, t, p, vif
     aliased: dict  # screened-out term -> the kept terms it is mostly a combination of
-    path: pd.DataFrame  # degree, terms, press_r2, chosen: every model scored
+    path: pd.DataFrame  # degree, terms, press_r2, press_r2_se, chosen: every model scored
     factors: list
     means: dict
     sds: dict
@@ -174,9 +176,10 @@ def _mostly(j: int, kept: list, gram: np.ndarray, sd: np.ndarray, names: list) -
     return tuple(names[kept[i]] for i in np.argsort(-weight)[:2] if weight[i] > 0)
 
 
-def _press_path(z: np.ndarray, y: np.ndarray) -> tuple[list, list]:
+def _press_path(z: np.ndarray, y: np.ndarray) -> tuple[list, list, list]:
     """Backward elimination by largest p-value from all columns of z down to one, with the PRESS of
-    each model. Returns (press per model from all columns to one, the columns in removal order).
+    each model. Returns, per model from all columns to one, its PRESS and the standard error of
+    that PRESS, and the columns in removal order.
 
     The Gram inverse, fitted values and hat diagonal are downdated for each removal (dropping column
     j changes the hat matrix by u u' / G^jj with u = D G^-1 e_j), and recomputed every REFRESH steps.
@@ -184,7 +187,7 @@ def _press_path(z: np.ndarray, y: np.ndarray) -> tuple[list, list]:
     d = np.column_stack([np.ones(len(y)), z])
     d = d / np.linalg.norm(d, axis=0)
     active = np.ones(d.shape[1], bool)
-    press, removed = [], []
+    press, se, removed = [], [], []
 
     def exact():
         idx = np.nonzero(active)[0]
@@ -197,7 +200,9 @@ def _press_path(z: np.ndarray, y: np.ndarray) -> tuple[list, list]:
     for step in itertools.count():
         with np.errstate(divide="ignore", invalid="ignore"):
             loo = (y - fit) / (1 - h)
-        press.append(float(loo @ loo) if np.all(h < 1 - 1e-10) else np.inf)
+        finite = bool(np.all(h < 1 - 1e-10))
+        press.append(float(loo @ loo) if finite else np.inf)
+        se.append(float(np.sqrt(len(y)) * np.std(loo**2, ddof=1)) if finite else np.inf)
         if active.sum() <= 2:
             break
         cand = np.nonzero(active)[0][1:]  # never the intercept
@@ -216,7 +221,7 @@ def _press_path(z: np.ndarray, y: np.ndarray) -> tuple[list, list]:
         ginv = ginv - np.outer(g, g) / g[j]
         ginv[j, :] = ginv[:, j] = 0.0
         beta[j] = 0.0
-    return press, removed
+    return press, se, removed
 
 
 def recommended_models(df: pd.DataFrame, factors, responses, max_degree: int = 4, folds: int = 5,
@@ -242,20 +247,22 @@ def _recommend(df: pd.DataFrame, cand: Candidates, response: str, folds: int, se
         cols = np.nonzero(degrees <= d)[0]
         if d > 1 and too_many_terms(len(cols), n):
             break
-        press, removed = _press_path(cand.z[:, cols], y)
+        press, se, removed = _press_path(cand.z[:, cols], y)
         orders[d] = (cols, removed)
-        rows += [{"degree": d, "terms": len(cols) - i, "press": p} for i, p in enumerate(press)]
+        rows += [{"degree": d, "terms": len(cols) - i, "press": p, "press_se": e}
+                 for i, (p, e) in enumerate(zip(press, se, strict=True))]  # fmt: skip
     path = pd.DataFrame(rows)
     path["press_r2"] = 1 - path["press"] / sst
-    best = path["press"].min()
-    near = path[path["press"] <= (1 + PRESS_MARGIN) * best]
+    path["press_r2_se"] = path["press_se"] / sst
+    best = path["press"].idxmin()
+    near = path[path["press"] <= path.at[best, "press"] + SE_RULE * path.at[best, "press_se"]]
     pick = near.sort_values(["terms", "press"]).index[0]
     path["chosen"] = path.index == pick
     d, size = int(path.at[pick, "degree"]), int(path.at[pick, "terms"])
     cols, removed = orders[d]
     gone = set(removed[: len(cols) - size])
     chosen = [int(c) for i, c in enumerate(cols) if i not in gone]
-    return _fit(df, cand, response, y, chosen, path.drop(columns="press"), folds, seed)
+    return _fit(df, cand, response, y, chosen, path.drop(columns=["press", "press_se"]), folds, seed)
 
 
 def _fit(df, cand, response, y, chosen, path, folds, seed) -> Recommended:
