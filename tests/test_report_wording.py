@@ -133,6 +133,7 @@ def test_proportional_responses_make_the_determinant_zero_in_words(tmp_path):
 def test_aliased_factors_show_vifs_as_above_the_limit(tmp_path):
     df = synthetic_table(n=120)
     df["kingpin_offset_wc_mm"] = df["scrub_radius_mm"] + 67.0  # moves one for one, as with h8 y alone
+    df["castor_deg"] = _three_castor_levels(len(df))
     a = analyze(df, degree=1)
     assert a.singular["sdf"]
     assert np.isinf(a.castor_levels["max_vif"]).all()  # the level models keep both columns
@@ -198,8 +199,15 @@ def test_with_model_needs_the_problem():
     assert str(err.value) == "with_model=True runs the model and needs the sweep's problem (problem=...)"
 
 
+def _three_castor_levels(n: int) -> np.ndarray:
+    """Castor in three clusters 1 deg apart, each 0.02 deg wide (a continuous castor has no levels)."""
+    return 3.25 + np.tile([-1.0, 0.0, 1.0], n // 3 + 1)[:n] + np.linspace(-0.01, 0.01, n)
+
+
 def test_figures_get_their_data_from_the_analysis():
-    a = analyze(synthetic_table(), degree=1)
+    df = synthetic_table()
+    df["castor_deg"] = _three_castor_levels(len(df))
+    a = analyze(df, degree=1)
     resp = a.responses[0]
     # the castor / trail prediction is the fitted plane at each row, from the coefficient table
     est = a.castor_trail_table["estimate"]
