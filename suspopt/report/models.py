@@ -138,7 +138,7 @@ def _reading(a, m) -> str:
         )
     return text + (
         f" It is fitted on the standardised factors, so it is well conditioned: condition number "
-        f"{m.cond:.3g}, largest VIF {m.max_vif:.3g} (no candidate above {_sci(VIF_MAX)}). Among the monomials up "
+        f"{_num(m.cond)}, largest VIF {_num(m.max_vif)} (no candidate above {_sci(VIF_MAX)}). Among the monomials up "
         f"to degree {MAX_DEGREE}, {len(m.aliased)} are aliased (1 - R² on the terms before them below "
         f"{_sci(ALIAS_TOL)}) and not fitted. The degree and terms were chosen by backward elimination per degree, "
         "each model scored by its PRESS (leave-one-out error), and the fewest terms whose PRESS is within one "
