@@ -71,7 +71,7 @@ def test_a_constant_factor_is_left_out_with_a_sentence(tmp_path):
     assert np.isfinite(a.pearson.to_numpy()).all() and np.isfinite([a.det_sdf, a.det_spp]).all()
     md = _report(a, tmp_path)
     assert "castor_deg (= 3.25 on every row)" in md
-    assert "Castor does not vary in this sweep, so there are no castor levels to split it by." in md
+    assert "Castor does not vary in this sweep, so there are no castor levels." in md
     assert "Only castor_trail_mm of the two varies here; alone it explains R² = " in md
     _no_nonsense(md)
 
@@ -135,11 +135,13 @@ def test_proportional_responses_make_the_determinant_zero_in_words(tmp_path):
 def test_aliased_factors_show_vifs_as_above_the_limit(tmp_path):
     df = synthetic_table(n=120)
     df["kingpin_offset_wc_mm"] = df["scrub_radius_mm"] + 67.0  # moves one for one, as with h8 y alone
+    df["castor_deg"] = _three_castor_levels(len(df))
     a = analyze(df, degree=1)
     assert a.singular["sdf"]
     assert np.isinf(a.castor_levels["max_vif"]).all()  # the level models keep both columns
     md = _report(a, tmp_path)
-    assert "with VIFs above 1e12 in at least one level" in md
+    assert "Castor falls into 3 levels" in md
+    assert "(>1e12: a factor is a linear combination of the others within the level)" in md
     assert "scrub_radius_mm and kingpin_offset_wc_mm are each a fixed linear function" in md
     assert "| >1e12 |" in md or "| >1e12" in md
     _no_nonsense(md)
@@ -163,7 +165,8 @@ def test_castor_that_does_not_split_says_so(tmp_path):
     a = analyze(df, degree=1)
     assert a.castor_level_labels is None and a.castor_levels.empty
     md = _report(a, tmp_path)
-    assert "Castor did not split into levels: its values over the analysed rows show neither clear gaps" in md
+    assert "Castor forms no levels here: its values show no such gaps (levels are groups of castor" in md
+    assert "the partial dependence of max_rack_force_N on each design factor" in md
     _no_nonsense(md)
 
 
@@ -173,7 +176,7 @@ def test_two_castor_values_are_two_levels(tmp_path):
     a = analyze(df, degree=1)
     assert sorted(a.castor_levels["n"]) == [40, 40]
     md = _report(a, tmp_path)
-    assert "Split into 2 castor levels, the linear models on all design factors reach R² " in md
+    assert "Castor falls into 2 levels" in md and "3.00° (n = 40) and 4.00° (n = 40)" in md
     # castor itself is constant within each level: left out of the level models, and said so
     assert "castor level 0: castor_deg do not vary within it and are left out of its model" in md
     _no_nonsense(md)
@@ -200,8 +203,15 @@ def test_with_model_needs_the_problem():
     assert str(err.value) == "with_model=True runs the model and needs the sweep's problem (problem=...)"
 
 
+def _three_castor_levels(n: int) -> np.ndarray:
+    """Castor in three clusters 1 deg apart, each 0.02 deg wide (a continuous castor has no levels)."""
+    return 3.25 + np.tile([-1.0, 0.0, 1.0], n // 3 + 1)[:n] + np.linspace(-0.01, 0.01, n)
+
+
 def test_figures_get_their_data_from_the_analysis():
-    a = analyze(synthetic_table(), degree=1)
+    df = synthetic_table()
+    df["castor_deg"] = _three_castor_levels(len(df))
+    a = analyze(df, degree=1)
     resp = a.responses[0]
     # the castor / trail prediction is the fitted plane at each row, from the coefficient table
     est = a.castor_trail_table["estimate"]
@@ -257,7 +267,7 @@ def test_thesis512_is_compared_with_table_5_4(problem, tmp_path):
     assert diff.to_numpy().max() < 1.5e-3
     md = _report(a, tmp_path)
     assert "This is the thesis' design (thesis512). With the thesis convention the design-factor block " in md
-    assert "matches the published Table 5.4 to within 0.000." in md
+    assert "matches the published Table 5.4 in every printed digit (three decimals)." in md
     assert "Sobol indices: sobol_samples = 0." in md
 
 
