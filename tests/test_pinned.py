@@ -10,6 +10,7 @@ these numbers, the README and this file change together, in the same commit.
 
 from decimal import Decimal
 
+import numpy as np
 import pytest
 
 import suspopt
@@ -136,3 +137,28 @@ def test_degree_4_model_of_the_maximum(thesis512):
     for key, printed in (("r2", "0.978"), ("cv_r2", "0.963")):
         value, tol = pinned(printed)
         assert row[key] == pytest.approx(value, abs=tol), key
+
+
+def test_recommended_model_of_the_maximum(thesis512):
+    # README "Analysis": the model chosen by cross-validation against the thesis' procedure, on the
+    # default (iso) sweep
+    _, iso = thesis512
+    study = suspopt.analyze(iso, responses=["max_rack_force_N"])
+    rec = study.recommended["max_rack_force_N"].summary()
+    assert (rec["degree"], rec["terms"]) == (3, 6)
+    for key, printed in (("rmse_cv", "68.8"), ("cv_r2", "0.958"), ("cond", "96")):
+        value, tol = pinned(printed)
+        assert rec[key] == pytest.approx(value, abs=tol), key
+    thesis = study.models.loc["max_rack_force_N"]
+    value, tol = pinned("0.953")
+    assert thesis["terms"] == 78 and thesis["cv_r2"] == pytest.approx(value, abs=tol)
+    assert int(np.isinf(study.model_tables["max_rack_force_N"]["vif"]).sum()) == 32
+    # the castor levels: castor is set by h4_dx - h3_dx in {-r, 0, +r} within each phase of 2^8
+    # configurations, so 1/4, 1/2 and 1/4 of the 512 rows
+    levels = study.castor_levels
+    assert levels["n"].tolist() == [128, 256, 128]
+    ranges = (("castor_min_deg", ["2.35", "3.21", "4.06"]), ("castor_max_deg", ["2.42", "3.30", "4.19"]))
+    for col, printed in ranges:
+        for got, text in zip(levels[col], printed, strict=True):
+            value, tol = pinned(text)
+            assert got == pytest.approx(value, abs=tol), (col, text)

@@ -162,7 +162,8 @@ def _aliased_sentence(m) -> str:
     if not m.aliased:
         return "No monomial is aliased: every candidate was fitted."
     low = [(t, w) for t, w in m.aliased.items() if _degree(t) <= SHOWN_ALIASED_DEGREE]
-    named = [f"{t} (with {' and '.join(w)})" if w else t for t, w in low]
+    # term names in code spans: their '*' would otherwise be read as emphasis
+    named = [f"`{t}` (with {' and '.join(f'`{x}`' for x in w)})" if w else f"`{t}`" for t, w in low]
     rest = len(m.aliased) - len(low)
     tail = f"; and {rest} of degree {SHOWN_ALIASED_DEGREE + 1} or more" if rest else ""
     listing = "; ".join(named) if named else f"none of degree {SHOWN_ALIASED_DEGREE} or less"

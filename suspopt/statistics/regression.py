@@ -44,7 +44,7 @@ def too_many_terms(terms: int, rows: int) -> bool:
     return terms > rows // 2
 
 
-def _term_name(combo, centres) -> str:
+def term_name(combo, centres) -> str:
     parts = []
     for name, power in sorted({c: combo.count(c) for c in combo}.items(), key=lambda kv: combo.index(kv[0])):
         base = f"({name}{-centres[name]:+.4g})"
@@ -66,7 +66,7 @@ def design_matrix(
     cols = {}
     for d in range(1, degree + 1):
         for combo in itertools.combinations_with_replacement(factors, d):
-            name = combo[0] if d == 1 else _term_name(list(combo), centres)
+            name = combo[0] if d == 1 else term_name(list(combo), centres)
             cols[name] = (
                 np.prod([centred[c] for c in combo], axis=0) if d > 1 else df[combo[0]].to_numpy(float)
             )

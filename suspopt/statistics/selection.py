@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from suspopt.core.units import unit_of
-from suspopt.statistics.regression import _term_name, cv_r2, too_many_terms, vif
+from suspopt.statistics.regression import cv_r2, term_name, too_many_terms, vif
 
 MAX_DEGREE = 4  # as the thesis' models
 ALIAS_TOL = 1e-6  # 1 - R² of a monomial on those kept before it below this: aliased
@@ -122,7 +122,7 @@ def _monomials(k: int, max_degree: int) -> list:
 
 def _name(power, factors, means) -> str:
     combo = [f for f, e in zip(factors, power, strict=True) for _ in range(e)]
-    return _term_name(combo, means)
+    return term_name(combo, means)
 
 
 def candidates(df: pd.DataFrame, factors, max_degree: int = 4) -> Candidates:
