@@ -12,6 +12,7 @@ from suspopt.core.registry import Registry
 BUILTIN = {
     "pacejka87": "suspopt.tyres.pacejka87:Pacejka87",
     "mf61": "suspopt.tyres.mf61:MF61",
+    "linear": "suspopt.tyres.linear:LinearTyre",
 }
 
 REGISTRY = Registry("suspopt.tyres", BUILTIN, lambda model: model.kind, "tyre.model")

@@ -1,0 +1,469 @@
+"""The whole car in a steady turn: four corners on their springs, one CasADi rootfinder.
+
+Frame: the body's (x rearward, y right, z up); the turn is a steady LEFT turn (centre toward -y).
+The ground is seen from the body: its normal n(roll, pitch) and the distance d of the centre of
+gravity G above it, heave = d - d0. Roll > 0 drops the ground's left side (the body leans to the
+right, outward); pitch > 0 drops its rear side (the nose dives). The left corners are the given
+ones; each right corner is its left one evaluated in the mirror frame (y -> -y): mirrored ground,
+rack travel -s, mirrored loads, as in :class:`~suspopt.model.axle.AxleGraph`.
+
+Unknowns (41): heave, roll, pitch, the rack travel s, the body slip angle beta at G, each corner's
+state y = (pose, held coordinate L) and each wheel's vertical load Fz. Equations (41): per corner
+its closure (7), its contact point on the ground (1), the equilibrium of its held coordinate (1):
+the virtual work of its tyre loads, spring and anti-roll bar per unit dL at fixed rack travel;
+for the car (5): the tyre forces normal to G's velocity sum to m ay, their normal components to
+m g, and their moments about G vanish. The equations are in docs/model.md ("Whole car").
+
+:class:`VehicleGraph` builds the symbolic residual (the front hardpoints an input, so derivatives
+reach the design) and a numeric driver, :meth:`VehicleGraph.solve`, which continues the solution
+along an ay grid, checks every solution's residual itself and finds the grip limit by bisection.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from suspopt import corners
+from suspopt.core import maths as m
+from suspopt.corners.base import POSE_SIZE, STATE_SIZE, angular_velocity, pose_origin, pose_quaternion
+
+G = 9.81  # [m/s²], as the axle load case
+TOL = 1e-13  # Newton's stopping tolerance on the scaled residual's inf-norm
+ACCEPT = 1e-9  # a solution whose scaled residual exceeds this is reported as failed
+MAX_ITER = 40
+GRIP_TOL_MPS2 = 1e-4  # the grip limit's bisection stops at this bracket width
+GRIP_MAX_MPS2 = 50.0  # the search for a failing ay above the grid stops here (5 g)
+WHEELS = ("fl", "fr", "rl", "rr")
+MIRROR = (1.0, -1.0, 1.0)
+_DEG = 180.0 / math.pi
+# unknowns: body (5), then the four states, then the four loads [kN]
+BODY = ("heave_m", "roll_rad", "pitch_rad", "rack_m", "beta_rad")
+N_UNKNOWNS = len(BODY) + 4 * STATE_SIZE + 4
+PER_WHEEL = ("fz_N", "fy_N", "mz_Nm", "slip_deg", "steer_deg", "camber_deg", "travel_mm",
+             "contact_x_mm", "contact_y_mm", "contact_z_mm", "q_N")  # fmt: skip
+OUTPUTS = (
+    "sw_angle_deg", "rack_travel_mm", "body_slip_deg", "roll_deg", "heave_mm", "pitch_deg",
+    "rack_force_N", "drag_N", "mean_front_steer_deg", "mean_rear_steer_deg",
+    *[f"{w}_{k}" for w in WHEELS for k in PER_WHEEL],
+)  # fmt: skip
+OUT = m.Layout(*OUTPUTS)
+
+
+def _mirror(v):
+    return m.vertcat(v[0], -v[1], v[2])
+
+
+def ground_normal(roll, pitch):
+    """Unit normal of the ground seen from the body (module docstring for the signs)."""
+    return m.vertcat(m.sin(pitch) * m.cos(roll), -m.sin(roll), m.cos(pitch) * m.cos(roll))
+
+
+@dataclass
+class _Corner:
+    """One corner type built once (its left corner) and how the car uses it."""
+
+    corner: object
+    rack: bool  # steered: the front; the rear's inner track-rod point is fixed (rack travel 0)
+    tyre: object
+    spring_N_per_m: float
+    free_length_m: object  # None until the design preload is known
+    bar_N_per_m: object = None
+    design_wheel_z: object = None
+    track_m: object = None
+
+
+@dataclass
+class VehicleCurve:
+    """The solved curve: one value per ay in ``columns`` (NaN where ``converged`` is False)."""
+
+    ay_mps2: np.ndarray
+    columns: dict
+    converged: np.ndarray
+    residual: np.ndarray
+    grip_limit_mps2: float = math.nan
+    performance: dict = field(default_factory=dict)
+    states: list = field(default_factory=list, repr=False)  # the unknown vectors (None where failed)
+
+
+class VehicleGraph:
+    """The whole car: front corner (hardpoints ``hp`` symbolic), rear corner (numbers), car data.
+
+    ``front_suspension``: the front corner's type name; ``front_tyre``, ``front_loaded_radius_mm``
+    and the front's static camber and toe [deg]; ``rear`` a
+    :class:`~suspopt.loadcases.whole_car.RearAxle`; ``car`` a :class:`Car`; ``front_setup`` an
+    :class:`AxleSetup`; ``steering`` a :class:`Steering`.
+    """
+
+    def __init__(self, front_suspension, front_tyre, car, front_setup, rear, steering,
+                 front_static_camber_deg=0.0, front_static_toe_deg=0.0):  # fmt: skip
+        from suspopt.corners.hardpoints import flat_m
+
+        self.car, self.steering, self.rear = car, steering, rear
+        self.mass = car.mass_kg
+        self.weight = self.mass * G
+        self.speed = car.speed_mps
+        kind = corners.get(front_suspension).corner
+        self.n_hp = kind.n_coordinates
+        self.hp = m.sym("hp", self.n_hp)
+        front = kind.build(self.hp, car.loaded_radius_mm * 1e-3, math.radians(front_static_camber_deg),
+                           math.radians(front_static_toe_deg), outboard=-1.0)  # fmt: skip
+        rear_kind = corners.get(rear.suspension).corner
+        rear_hp = m.DM(flat_m(rear.points_mm))
+        back = rear_kind.build(rear_hp, rear.loaded_radius_mm * 1e-3, math.radians(rear.static_camber_deg),
+                               math.radians(rear.static_toe_deg), outboard=-1.0)  # fmt: skip
+        self.axles = {}
+        for name, c, tyre, setup, rack in (("front", front, front_tyre, front_setup, True),
+                                           ("rear", back, rear.tyre, rear.setup, False)):  # fmt: skip
+            ax = _Corner(c, rack, tyre, setup.spring_rate_N_per_mm * 1e3,
+                         None if setup.spring_free_length_mm is None else setup.spring_free_length_mm * 1e-3)
+            contact = c.contact_point(c.design_pose(), m.vertcat(0, 0, 1))
+            ax.track_m = -2 * contact[1]
+            # roll stiffness at the wheels K [N m/rad] = k_w track² (equal and opposite forces k_w dz)
+            ax.bar_N_per_m = setup.anti_roll_bar_Nm_per_deg * _DEG / ax.track_m**2
+            ax.design_wheel_z = c.wheel_centre(c.design_pose())[2]
+            ax.design_contact = contact
+            self.axles[name] = ax
+        # the design ground: through the front and rear design contact points (level if they agree)
+        cf, cr = self.axles["front"].design_contact, self.axles["rear"].design_contact
+        self.design_pitch = -m.atan((cr[2] - cf[2]) / (cr[0] - cf[0]))
+        n0 = ground_normal(0, self.design_pitch)
+        along = m.vertcat(m.cos(self.design_pitch), 0, -m.sin(self.design_pitch))
+        a, h = car.cog_behind_front_axle_mm * 1e-3, car.cog_height_mm * 1e-3
+        self.cog = m.vertcat(cf[0], 0, cf[2]) + a * along + h * n0
+        self.design_height = h
+        self.wheelbase = car.wheelbase_mm * 1e-3
+        self._design_preload()
+
+    # -- the wheels -----------------------------------------------------------------------------
+
+    def _corner_of(self, wheel):
+        return self.axles["front" if wheel[0] == "f" else "rear"]
+
+    def _wheel(self, wheel, y, n, s, v_cog, yaw_rate, fz, bar_force):
+        """One wheel at state y: its loads, slip, angles and the generalised force on its L.
+
+        Everything is in the body frame except the corner's own functions, which see the right
+        wheels in the mirror frame. ``bar_force`` is the anti-roll bar's force up on its contact
+        point [N].
+        """
+        ax = self._corner_of(wheel)
+        c = ax.corner
+        right = wheel[1] == "r"
+        flip = _mirror if right else (lambda v: v)
+        x, length = y[:POSE_SIZE], y[POSE_SIZE]
+        rack = (-s if right else s) if ax.rack else 0
+        n_c = flip(n)  # the ground normal the corner sees
+        contact_c = c.contact_point(x, n_c)
+        closure = c.residual(x, length, rack)
+        contact, spin = flip(contact_c), flip(c.spin_axis(x))  # body frame, spin axis outboard
+        heading = m.cross(n, spin) if right else m.cross(spin, n)  # forward on the ground
+        heading = m.unit(heading)
+        v = v_cog + yaw_rate * m.cross(n, contact - self.cog)
+        slip_deg = _DEG * m.atan2(m.dot(n, m.cross(v, heading)), m.dot(v, heading))
+        lean = m.asin(m.dot(spin, n))  # > 0: the wheel top leans inboard
+        tyre = ax.tyre
+        gamma = (-lean if right else lean) if tyre.feels_inclination else 0.0
+        fy, mz = tyre.loads(fz, slip_deg, gamma, "outer" if right else "inner", m)
+        if tyre.lateral_axis == "body":
+            lat = m.vertcat(0, -1, 0)
+            lat = m.unit(lat - m.dot(lat, n) * n)
+        else:
+            lat = m.cross(n, heading)
+        force, moment = fy * lat + fz * n, mz * n
+        # virtual work on L at fixed rack travel, in the corner's frame (a moment mirrors with -1)
+        xs, ls = m.sym("xs", POSE_SIZE), m.sym("ls")
+        cl = c.residual(xs, ls, rack)
+        x_l = -m.solve(m.jacobian(cl, xs), m.jacobian(cl, ls))
+        x_l = m.substitute(x_l, m.vertcat(xs, ls), m.vertcat(x, length))
+        omega = angular_velocity(pose_quaternion(x), pose_quaternion(x_l))
+        v_l = pose_origin(x_l) + m.cross(omega, contact_c - pose_origin(x))
+        load_c = flip(force) + m.vertcat(0, 0, bar_force)
+        moment_c = -flip(moment) if right else moment
+        q_tyre = m.dot(load_c, v_l) + m.dot(moment_c, omega)
+        q = q_tyre + ax.spring_N_per_m * (ax.free_length_m - length)
+        travel = c.wheel_centre(x)[2] - ax.design_wheel_z
+        fwd = m.vertcat(-1, 0, 0)
+        fwd = m.unit(fwd - m.dot(fwd, n) * n)
+        steer = m.atan2(m.dot(n, m.cross(fwd, heading)), m.dot(fwd, heading))
+        return {
+            "closure": closure, "ground": m.dot(n, contact - self.cog), "q": q, "force": force,
+            "moment": moment, "contact": contact, "fy": fy, "mz": mz, "slip_deg": slip_deg,
+            "steer": steer, "camber": -lean, "travel": travel, "x": x, "length": length, "rack": rack,
+        }  # fmt: skip
+
+    def _wheels(self, z, ay, bar=True):
+        """The four wheels of unknowns z at ay, and the body quantities."""
+        heave, roll, pitch, s, beta = (z[i] for i in range(len(BODY)))
+        states = [z[len(BODY) + STATE_SIZE * i : len(BODY) + STATE_SIZE * (i + 1)] for i in range(4)]
+        fz = [1e3 * z[len(BODY) + 4 * STATE_SIZE + i] for i in range(4)]
+        n = ground_normal(roll, self.design_pitch + pitch)
+        fwd = m.vertcat(-1, 0, 0)
+        fwd = m.unit(fwd - m.dot(fwd, n) * n)
+        left = m.cross(n, fwd)
+        v_hat = m.cos(beta) * fwd + m.sin(beta) * left
+        yaw_rate = ay / self.speed
+        travels = []
+        for w, y in zip(WHEELS, states, strict=True):
+            ax = self._corner_of(w)
+            travels.append(ax.corner.wheel_centre(y[:POSE_SIZE])[2] - ax.design_wheel_z)
+        out = {}
+        for i, (w, y) in enumerate(zip(WHEELS, states, strict=True)):
+            ax = self._corner_of(w)
+            other = travels[i ^ 1]  # the same axle's other wheel
+            bar_force = -ax.bar_N_per_m * (travels[i] - other) if bar else 0.0
+            out[w] = self._wheel(w, y, n, s, self.speed * v_hat, yaw_rate, fz[i], bar_force)
+            out[w]["fz"] = fz[i]
+        body = {"n": n, "v_hat": v_hat, "heave": heave, "roll": roll, "pitch": pitch, "s": s, "beta": beta}
+        return out, body
+
+    def _residual(self, wheels, body, ay):
+        n, v_hat = body["n"], body["v_hat"]
+        d = self.design_height + body["heave"]
+        rows = []
+        for w in WHEELS:
+            q = wheels[w]
+            rows += [q["closure"], q["ground"] + d, q["q"] / self.weight]
+        force = sum((wheels[w]["force"] for w in WHEELS), m.vertcat(0, 0, 0))
+        moment = sum((m.cross(wheels[w]["contact"] - self.cog, wheels[w]["force"]) + wheels[w]["moment"]
+                      for w in WHEELS), m.vertcat(0, 0, 0))  # fmt: skip
+        centre = m.cross(n, v_hat)  # toward the turn centre, on the ground
+        rows += [
+            (m.dot(force, centre) - self.mass * ay) / self.weight,
+            (m.dot(force, n) - self.weight) / self.weight,
+            moment / self.weight,  # [m]: about G, the inertial force at G has none
+        ]
+        return m.vertcat(*rows), force
+
+    # -- the design preload -------------------------------------------------------------------
+
+    def _design_unknowns(self):
+        """The design state: no heave, roll, pitch, rack, body slip; static loads [kN]."""
+        cf, cr = self.axles["front"].design_contact, self.axles["rear"].design_contact
+        share_front = (cr[0] - self.cog[0]) / (cr[0] - cf[0])  # = (L - a)/L for a level design
+        fz_f, fz_r = self.weight * share_front / 2, self.weight * (1 - share_front) / 2
+        ys = []
+        for w in WHEELS:
+            c = self._corner_of(w).corner
+            ys.append(m.vertcat(c.design_pose(), c.design_coordinate))
+        return m.vertcat(0, 0, 0, 0, 0, *ys, fz_f / 1e3, fz_f / 1e3, fz_r / 1e3, fz_r / 1e3)
+
+    def _design_preload(self):
+        """Free lengths of ``spring_preload = "design"``: the design is the equilibrium at ay = 0."""
+        z0 = self._design_unknowns()
+        design = [name for name, ax in self.axles.items() if ax.free_length_m is None]
+        for name in design:
+            self.axles[name].free_length_m = 0.0
+        wheels, _ = self._wheels(z0, 0.0, bar=False)  # at design the bar is slack anyway
+        for name in design:
+            ax = self.axles[name]
+            # q = q_tyre + k (L_free - L) = 0; evaluated with L_free = 0 it is q_tyre - k L
+            ax.free_length_m = -wheels["fl" if name == "front" else "rl"]["q"] / ax.spring_N_per_m
+        self.design_guess = m.Function("vehicle_design_guess", [self.hp], [z0])
+
+    # -- symbolic functions -------------------------------------------------------------------
+
+    @cached_property
+    def _symbols(self):
+        z, ay = m.sym("z", N_UNKNOWNS), m.sym("ay")
+        wheels, body = self._wheels(z, ay)
+        res, force = self._residual(wheels, body, ay)
+        return z, ay, wheels, body, res, force
+
+    @cached_property
+    def residual(self):
+        """(z, ay, hp) -> the 41 scaled residuals (lengths in m, forces over m g)."""
+        z, ay, _, _, res, _ = self._symbols
+        return m.Function("vehicle_residual", [z, ay, self.hp], [res], ["z", "ay", "hp"], ["r"])
+
+    @cached_property
+    def rootfinder(self):
+        """(z0, ay, hp) -> z: Newton on :attr:`residual` (check its residual: it fails silently)."""
+        z, ay, _, _, res, _ = self._symbols
+        g = m.Function("vehicle_g", [z, m.vertcat(ay, self.hp)], [res])
+        rf = m.rootfinder("vehicle", g, tol=TOL, max_iter=MAX_ITER)
+        z0, ayx, hpx = m.msym("z0", N_UNKNOWNS), m.msym("ay"), m.msym("hp", self.n_hp)
+        return m.Function("vehicle_solve", [z0, ayx, hpx], [rf(z0, m.vertcat(ayx, hpx))])
+
+    def _outputs(self):
+        z, ay, wheels, body, res, force = self._symbols
+        steer_rate = self._steer_rate_per_m()
+        sign = m.sign(steer_rate)
+        values = {
+            "sw_angle_deg": sign * self.steering.steering_wheel_deg(1e3 * body["s"]),
+            "rack_travel_mm": 1e3 * body["s"],
+            "body_slip_deg": _DEG * body["beta"],
+            "roll_deg": _DEG * body["roll"],
+            "heave_mm": 1e3 * body["heave"],
+            "pitch_deg": _DEG * body["pitch"],
+            "rack_force_N": -sign * self._rack_work(wheels),
+            "drag_N": -m.dot(force, body["v_hat"]),
+            "mean_front_steer_deg": _DEG * (wheels["fl"]["steer"] + wheels["fr"]["steer"]) / 2,
+            "mean_rear_steer_deg": _DEG * (wheels["rl"]["steer"] + wheels["rr"]["steer"]) / 2,
+        }
+        for w in WHEELS:
+            q = wheels[w]
+            values.update({
+                f"{w}_fz_N": q["fz"], f"{w}_fy_N": q["fy"], f"{w}_mz_Nm": q["mz"],
+                f"{w}_slip_deg": q["slip_deg"], f"{w}_steer_deg": _DEG * q["steer"],
+                f"{w}_camber_deg": _DEG * q["camber"], f"{w}_travel_mm": 1e3 * q["travel"],
+                f"{w}_contact_x_mm": 1e3 * q["contact"][0], f"{w}_contact_y_mm": 1e3 * q["contact"][1],
+                f"{w}_contact_z_mm": 1e3 * q["contact"][2], f"{w}_q_N": q["q"],
+            })  # fmt: skip
+        return z, ay, res, OUT.stack(values)
+
+    @cached_property
+    def outputs(self):
+        """(z, ay, hp) -> (the OUT column, the residual's inf-norm)."""
+        z, ay, res, out = self._outputs()
+        return m.Function("vehicle_outputs", [z, ay, self.hp], [out, m.norm_inf(res)])
+
+    @cached_property
+    def tangent(self):
+        """(z, ay, hp) -> (dz/day, dOUT/day) at a solution, by the implicit-function theorem."""
+        z, ay, res, out = self._outputs()
+        dz = -m.solve(m.jacobian(res, z), m.jacobian(res, ay))
+        dout = m.jacobian(out, z) @ dz + m.jacobian(out, ay)
+        return m.Function("vehicle_tangent", [z, ay, self.hp], [dz, dout])
+
+    def _steer_rate_per_m(self):
+        """The front-left wheel's yaw rate per unit rack travel at design [rad/m] (its sign)."""
+        c = self.axles["front"].corner
+        x, s = m.sym("xr", POSE_SIZE), m.sym("sr")
+        cl = c.residual(x, c.design_coordinate, s)
+        x_s = -m.solve(m.jacobian(cl, x), m.jacobian(cl, s))
+        x_s = m.substitute(m.substitute(x_s, x, c.design_pose()), s, 0)
+        return angular_velocity(pose_quaternion(c.design_pose()), pose_quaternion(x_s))[2]
+
+    def _rack_work(self, wheels):
+        """Q_s: virtual work of the front tyres' loads per unit rack travel, at fixed L [N]."""
+        c = self.axles["front"].corner
+        total = 0
+        for w, sign in (("fl", 1.0), ("fr", -1.0)):
+            q = wheels[w]
+            x, right = q["x"], w[1] == "r"
+            flip = _mirror if right else (lambda v: v)
+            xs, ls, ss = m.sym("xs", POSE_SIZE), m.sym("ls"), m.sym("ss")
+            cl = c.residual(xs, ls, ss)
+            x_s = -m.solve(m.jacobian(cl, xs), m.jacobian(cl, ss))
+            x_s = m.substitute(x_s, m.vertcat(xs, ls, ss), m.vertcat(x, q["length"], q["rack"]))
+            omega = angular_velocity(pose_quaternion(x), pose_quaternion(x_s))
+            contact_c = flip(q["contact"])
+            v_s = pose_origin(x_s) + m.cross(omega, contact_c - pose_origin(x))
+            moment_c = -flip(q["moment"]) if right else q["moment"]
+            work = m.dot(flip(q["force"]), v_s) + m.dot(moment_c, omega)
+            total = total + sign * work
+        return total
+
+    # -- the numeric driver -------------------------------------------------------------------
+
+    def _newton(self, z0, ay, hp):
+        z = m.to_numpy(self.rootfinder(z0, ay, hp)).ravel()
+        out, res = self.outputs(z, ay, hp)
+        res = m.to_float(res)
+        ok = bool(np.all(np.isfinite(z)) and np.isfinite(res) and res <= ACCEPT)
+        return z, m.to_numpy(out).ravel(), res, ok
+
+    def _step(self, z_prev, ay_prev, ay, hp):
+        """Solve at ay from the solution at ay_prev: tangent predictor first, then plain."""
+        dz, _ = self.tangent(z_prev, ay_prev, hp)
+        guess = z_prev + m.to_numpy(dz).ravel() * (ay - ay_prev)
+        z, out, res, ok = self._newton(guess, ay, hp)
+        if not ok:
+            z, out, res, ok = self._newton(z_prev, ay, hp)
+        return z, out, res, ok
+
+    def solve(self, hp, ay_grid, grip: bool = True) -> VehicleCurve:
+        """The curve over ``ay_grid`` (ascending from 0) for front hardpoints ``hp`` [m].
+
+        ay = 0 from the design; each next point from the last converged one. A point that fails
+        is NaN with ``converged`` False, and the points after it are not tried. With ``grip``
+        the grip limit is bisected between the last converged ay and the first failed one
+        (above the grid if none failed, up to GRIP_MAX_MPS2).
+        """
+        hp = np.asarray(hp, dtype=float).ravel()
+        ay_grid = np.asarray(ay_grid, dtype=float)
+        n = len(ay_grid)
+        table = np.full((n, len(OUT)), np.nan)
+        converged, residual = np.zeros(n, bool), np.full(n, np.nan)
+        states = [None] * n
+        z_prev, ay_prev = None, None
+        first_fail = None
+        for i, ay in enumerate(ay_grid):
+            if z_prev is None:
+                z, out, res, ok = self._newton(m.to_numpy(self.design_guess(hp)).ravel(), ay, hp)
+            else:
+                z, out, res, ok = self._step(z_prev, ay_prev, ay, hp)
+            residual[i] = res
+            if not ok:
+                first_fail = ay
+                break
+            table[i], converged[i], states[i] = out, True, z
+            z_prev, ay_prev = z, ay
+        curve = VehicleCurve(ay_grid, {k: table[:, j] for j, k in enumerate(OUT)}, converged, residual,
+                             states=states)  # fmt: skip
+        if converged[0] and ay_grid[0] == 0.0:
+            curve.performance = self.performance(hp, states[0])
+        if grip and z_prev is not None:
+            curve.grip_limit_mps2 = self._grip_limit(hp, z_prev, ay_prev, first_fail, ay_grid)
+        return curve
+
+    def _grip_limit(self, hp, z, ay, failed, grid):
+        step = float(np.max(np.diff(grid))) if len(grid) > 1 else 1.0
+        while failed is None:  # march on above the grid until a point fails
+            if ay + step > GRIP_MAX_MPS2:
+                return math.inf
+            z_new, _, _, ok = self._step(z, ay, ay + step, hp)
+            if ok:
+                z, ay = z_new, ay + step
+            else:
+                failed = ay + step
+        lo, hi = ay, failed
+        while hi - lo > GRIP_TOL_MPS2:
+            mid = 0.5 * (lo + hi)
+            z_new, _, _, ok = self._step(z, lo, mid, hp)
+            if ok:
+                z, lo = z_new, mid
+            else:
+                hi = mid
+        return 0.5 * (lo + hi)
+
+    def performance(self, hp, z0) -> dict:
+        """The on-centre gradients from the tangent at ay = 0 (IFT: exact derivatives)."""
+        _, dout = self.tangent(z0, 0.0, hp)
+        d = OUT.unpack(m.to_numpy(dout).ravel())
+        rate = abs(m.to_float(m.Function("sr", [self.hp], [self._steer_rate_per_m()])(hp)))
+        ratio = (360.0 / self.steering.rack_travel_per_rev_mm) / (rate * _DEG * 1e-3)  # sw deg per wheel deg
+        ackermann = self.wheelbase * G / self.speed**2 * _DEG  # deg per g
+        return {
+            "overall_steering_ratio": ratio,
+            "understeer_gradient_deg_per_g": G * d["sw_angle_deg"] / ratio - ackermann,
+            "road_wheel_understeer_gradient_deg_per_g": G * d["mean_front_steer_deg"] - ackermann,
+            "steering_sensitivity_g_per_100deg": 100.0 / (G * d["sw_angle_deg"]),
+            "roll_gradient_deg_per_g": G * d["roll_deg"],
+            "front_roll_stiffness_share": self.front_roll_stiffness_share(hp),
+        }
+
+    def axle_roll_stiffness_Nm_per_rad(self, hp, name) -> float:
+        """Springs and bar of one axle at design, at the wheels: (k MR² / 2 + k_bar) track² [N m/rad].
+
+        MR = dL/dz of the contact point's vertical travel at fixed rack travel (IFT at design).
+        """
+        ax = self.axles[name]
+        c = ax.corner
+        x, ls = m.sym("xk", POSE_SIZE), m.sym("lk")
+        cl = c.residual(x, ls, 0)
+        x_l = -m.solve(m.jacobian(cl, x), m.jacobian(cl, ls))
+        x0 = c.design_pose()
+        x_l = m.substitute(m.substitute(x_l, x, x0), ls, c.design_coordinate)
+        omega = angular_velocity(pose_quaternion(x0), pose_quaternion(x_l))
+        dz = (pose_origin(x_l) + m.cross(omega, ax.design_contact - pose_origin(x0)))[2]
+        k = (ax.spring_N_per_m / dz**2 / 2 + ax.bar_N_per_m) * ax.track_m**2
+        return m.to_float(m.Function("k_roll", [self.hp], [k])(hp))
+
+    def front_roll_stiffness_share(self, hp) -> float:
+        kf = self.axle_roll_stiffness_Nm_per_rad(hp, "front")
+        return kf / (kf + self.axle_roll_stiffness_Nm_per_rad(hp, "rear"))
