@@ -118,8 +118,13 @@ class VehicleGraph:
         self.axles = {}
         for name, c, tyre, setup, rack in (("front", front, front_tyre, front_setup, True),
                                            ("rear", back, rear.tyre, rear.setup, False)):  # fmt: skip
-            ax = _Corner(c, rack, tyre, setup.spring_rate_N_per_mm * 1e3,
-                         None if setup.spring_free_length_mm is None else setup.spring_free_length_mm * 1e-3)
+            ax = _Corner(
+                c,
+                rack,
+                tyre,
+                setup.spring_rate_N_per_mm * 1e3,
+                None if setup.spring_free_length_mm is None else setup.spring_free_length_mm * 1e-3,
+            )
             contact = c.contact_point(c.design_pose(), m.vertcat(0, 0, 1))
             ax.track_m = -2 * contact[1]
             # roll stiffness at the wheels K [N m/rad] = k_w track² (equal and opposite forces k_w dz)
@@ -330,13 +335,15 @@ class VehicleGraph:
         return m.Function("vehicle_tangent", [z, ay, self.hp], [dz, dout])
 
     def _steer_rate_per_m(self):
-        """The front-left wheel's yaw rate per unit rack travel at design [rad/m] (its sign)."""
+        """The front-left wheel's yaw rate per unit rack travel at design, its wheel centre held
+        at its height (the wheel on the ground, the body still: a steering rig) [rad/m]."""
         c = self.axles["front"].corner
-        x, s = m.sym("xr", POSE_SIZE), m.sym("sr")
-        cl = c.residual(x, c.design_coordinate, s)
-        x_s = -m.solve(m.jacobian(cl, x), m.jacobian(cl, s))
-        x_s = m.substitute(m.substitute(x_s, x, c.design_pose()), s, 0)
-        return angular_velocity(pose_quaternion(c.design_pose()), pose_quaternion(x_s))[2]
+        x, length, s = m.sym("xr", POSE_SIZE), m.sym("lr"), m.sym("sr")
+        y = m.vertcat(x, length)
+        eq = m.vertcat(c.residual(x, length, s), c.wheel_centre(x)[2])
+        y_s = -m.solve(m.jacobian(eq, y), m.jacobian(eq, s))
+        y_s = m.substitute(y_s, m.vertcat(y, s), m.vertcat(c.design_pose(), c.design_coordinate, 0))
+        return angular_velocity(pose_quaternion(c.design_pose()), pose_quaternion(y_s[:POSE_SIZE]))[2]
 
     def _rack_work(self, wheels):
         """Q_s: virtual work of the front tyres' loads per unit rack travel, at fixed L [N]."""

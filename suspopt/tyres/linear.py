@@ -48,5 +48,5 @@ class LinearTyre(TyreModel):
     def from_toml(cls, table: dict, source: str) -> LinearTyre:
         check_keys(table, {"model", KEY}, "tyre")
         if KEY not in table:
-            raise ProblemError(f'tyre.{KEY}: missing (model = "linear" needs the cornering stiffness per wheel)')
+            raise ProblemError(f'tyre.{KEY}: missing (model = "linear" needs it, per wheel)')
         return cls(finite(f"tyre.{KEY}", table[KEY]))

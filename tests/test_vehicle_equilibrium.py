@@ -1,0 +1,236 @@
+"""The whole car in a steady turn (suspopt.model.vehicle): balances, statics, bicycle model, mirror.
+
+The car: the thesis' McPherson front corner and tyre, and as the rear the Lotus double wishbone
+moved back by the wheelbase (and up, so that both axles stand on one level ground), its inner
+track-rod point fixed; springs, bars and mass invented but plausible (1500 kg, 945 kg on the front
+axle as in the thesis).
+"""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import suspopt
+from suspopt.core import maths as m
+from suspopt.corners.base import POSE_SIZE
+from suspopt.corners.hardpoints import flat_m
+from suspopt.loadcases.whole_car import AxleSetup, Car, RearAxle, Steering
+from suspopt.model.vehicle import WHEELS, VehicleGraph
+from suspopt.tyres.linear import LinearTyre
+
+ROOT = Path(__file__).resolve().parents[1]
+G = 9.81
+MASS, FRONT_MASS, WHEELBASE_MM, COG_HEIGHT_MM = 1500.0, 945.0, 2600.0, 500.0
+A_MM = WHEELBASE_MM * (1 - FRONT_MASS / MASS)  # the CoG behind the front axle
+C_WHEEL = 1000.0  # N/deg, the linear tyre's cornering stiffness per wheel
+BAR_F, BAR_R = 500.0, 200.0  # N m/deg
+
+
+def build(tyre=None, stiff=1.0):
+    """The test car and its front hardpoints [m]; springs and bars times ``stiff``."""
+    fp = suspopt.load_problem(ROOT / "problems" / "thesis_mcpherson.toml")
+    rp = suspopt.load_problem(ROOT / "problems" / "lotus_double_wishbone.toml")
+    front = fp.hardpoints_mm
+    rear = rp.hardpoints_mm
+    dx = front["h8"][0] + WHEELBASE_MM - rear["wheel_centre"][0]
+    dz = (front["h8"][2] - 289.0) - (rear["wheel_centre"][2] - 270.0)  # both contacts at one z
+    points = tuple((k, (v[0] + dx, v[1], v[2] + dz)) for k, v in rear.items())
+    tyre = tyre or fp.tyre
+    rear_axle = RearAxle("double_wishbone", points, tyre, 270.0, AxleSetup(40.0 * stiff, None, BAR_R * stiff))
+    car = Car(MASS, COG_HEIGHT_MM, A_MM, WHEELBASE_MM, 289.0)
+    graph = VehicleGraph("mcpherson", tyre, car, AxleSetup(25.0 * stiff, None, BAR_F * stiff), rear_axle,
+                         Steering(50.0))  # fmt: skip
+    cog = np.array([front["h8"][0] + A_MM, 0.0, front["h8"][2] - 289.0 + COG_HEIGHT_MM]) * 1e-3
+    return graph, flat_m(front), cog
+
+
+@pytest.fixture(scope="module")
+def car():
+    return build()
+
+
+@pytest.fixture(scope="module")
+def curve(car):
+    graph, hp, _ = car
+    return graph.solve(hp, np.linspace(0.0, 8.0, 9), grip=False)
+
+
+def unit(v):
+    return v / np.linalg.norm(v)
+
+
+def ground_frame(roll_deg, pitch_deg):
+    """Ground normal, the body's forward and left on the ground, as docs/model.md defines them."""
+    r, p = math.radians(roll_deg), math.radians(pitch_deg)
+    n = np.array([math.sin(p) * math.cos(r), -math.sin(r), math.cos(p) * math.cos(r)])
+    fwd = unit(np.array([-1.0, 0, 0]) + n[0] * n)  # -x projected on the ground
+    return n, fwd, np.cross(n, fwd)
+
+
+def wheel_loads(row, w, lateral_axis="body"):
+    """Force and moment on wheel w in the body frame, from the reported numbers alone.
+
+    Fy acts toward the turn centre along the ground: across the wheel (ISO-W, ``"wheel"``) or
+    along the body's lateral (the thesis' tables, ``"body"``)."""
+    n, fwd, left = ground_frame(row["roll_deg"], row["pitch_deg"])
+    d = math.radians(row[f"{w}_steer_deg"])
+    heading = math.cos(d) * fwd + math.sin(d) * left
+    lateral = np.cross(n, heading) if lateral_axis == "wheel" else unit(np.array([0, -1.0, 0]) + n[1] * n)
+    force = row[f"{w}_fy_N"] * lateral + row[f"{w}_fz_N"] * n
+    contact = 1e-3 * np.array([row[f"{w}_contact_{c}_mm"] for c in "xyz"])
+    return force, row[f"{w}_mz_Nm"] * n, contact
+
+
+def row_at(curve, i):
+    return {k: v[i] for k, v in curve.columns.items()}
+
+
+def test_ground_frame_is_orthonormal():
+    n, fwd, left = ground_frame(3.0, -2.0)
+    assert np.allclose([n @ n, fwd @ fwd, n @ fwd], [1, 1, 0], atol=1e-15)
+    assert left[1] < 0  # left is -y
+
+
+def test_static_design_is_the_equilibrium(car, curve):
+    graph, hp, _ = car
+    row = row_at(curve, 0)
+    for k in ("heave_mm", "roll_deg", "pitch_deg", "rack_travel_mm", "body_slip_deg"):
+        assert abs(row[k]) < 1e-10, k
+    design = m.to_numpy(graph.design_guess(hp)).ravel()
+    assert np.max(np.abs(curve.states[0][:-4] - design[:-4])) < 1e-12
+    front = row["fl_fz_N"] + row["fr_fz_N"]
+    expected = MASS * G * (WHEELBASE_MM - A_MM) / WHEELBASE_MM
+    assert abs(front - expected) < 1e-9 * MASS * G
+    assert abs(front - FRONT_MASS * G) < 1e-9 * MASS * G  # the thesis' front-axle load
+
+
+def test_five_whole_car_balances(car, curve):
+    _, _, cog = car
+    assert curve.converged.all()
+    weight = MASS * G
+    for i, ay in enumerate(curve.ay_mps2):
+        row = row_at(curve, i)
+        n, fwd, left = ground_frame(row["roll_deg"], row["pitch_deg"])
+        b = math.radians(row["body_slip_deg"])
+        v_hat = math.cos(b) * fwd + math.sin(b) * left
+        total, moment = np.zeros(3), np.zeros(3)
+        for w in WHEELS:
+            force, mz, contact = wheel_loads(row, w)
+            total += force
+            moment += np.cross(contact - cog, force) + mz
+        assert abs(total @ np.cross(n, v_hat) - MASS * ay) < 1e-9 * weight
+        assert abs(total @ n - weight) < 1e-9 * weight
+        assert np.max(np.abs(moment)) < 1e-9 * weight  # yaw, roll and pitch about G [N m]
+        # the drag the model leaves unbalanced is the force along the velocity
+        assert abs(-(total @ v_hat) - row["drag_N"]) < 1e-9 * weight
+        # each contact point on the ground n . (P - G) = -d
+        d = COG_HEIGHT_MM * 1e-3 + row["heave_mm"] * 1e-3
+        for w in WHEELS:
+            assert abs(n @ (wheel_loads(row, w)[2] - cog) + d) < 1e-12
+
+
+def _closure_solver(graph, corner):
+    x, length, rack = m.sym("x", POSE_SIZE), m.sym("L"), m.sym("s")
+    g = m.Function("g", [x, m.vertcat(length, rack, graph.hp)], [corner.residual(x, length, rack)])
+    return m.rootfinder("fd", g, tol=1e-15, max_iter=30)
+
+
+def test_each_corner_generalised_force_by_finite_differences(car, curve):
+    """Q on L from the reported loads: material displacement of the contact point per dL,
+    by central differences of the corner's own closure (a second method to the graph's IFT)."""
+    graph, hp, _ = car
+    i = 6  # ay = 6 m/s²
+    row, z = row_at(curve, i), curve.states[i]
+    track = {a: -2e-3 * row_at(curve, 0)[f"{a[0]}l_contact_y_mm"] for a in ("front", "rear")}
+    step = 1e-6
+    for k, w in enumerate(WHEELS):
+        axle = "front" if w[0] == "f" else "rear"
+        ax = graph.axles[axle]
+        c = ax.corner
+        solver = _closure_solver(graph, c)
+        y = z[5 + 8 * k : 13 + 8 * k]
+        x, length = y[:POSE_SIZE], y[POSE_SIZE]
+        rack = 0.0 if axle == "rear" else (1e-3 * row["rack_travel_mm"] * (-1 if w[1] == "r" else 1))
+        xs = m.sym("x", POSE_SIZE)
+        orient = m.Function("R", [xs, graph.hp], [c.orientation(xs)])
+        force, moment, contact = wheel_loads(row, w)
+        mirror = np.array([1.0, -1.0, 1.0])
+        if w[1] == "r":  # into the corner's own (left) frame; a moment mirrors with a minus
+            force, moment, contact = mirror * force, -mirror * moment, mirror * contact
+        r0 = m.to_numpy(orient(x, hp))
+        moved, turned = [], []
+        for dl in (step, -step):
+            xn = m.to_numpy(solver(x, np.concatenate([[length + dl, rack], hp]))).ravel()
+            rn = m.to_numpy(orient(xn, hp))
+            moved.append(xn[:3] + rn @ r0.T @ (contact - x[:3]))
+            skew = rn @ r0.T
+            turned.append(
+                0.5 * np.array([skew[2, 1] - skew[1, 2], skew[0, 2] - skew[2, 0], skew[1, 0] - skew[0, 1]])
+            )
+        v = (moved[0] - moved[1]) / (2 * step)
+        omega = (turned[0] - turned[1]) / (2 * step)
+        other = WHEELS[k ^ 1]
+        k_bar = (BAR_F if axle == "front" else BAR_R) * 180 / math.pi / track[axle] ** 2
+        bar = -k_bar * 1e-3 * (row[f"{w}_travel_mm"] - row[f"{other}_travel_mm"])
+        free = m.to_float(m.Function("f", [graph.hp], [ax.free_length_m])(hp))
+        q = force @ v + moment @ omega + bar * v[2] + ax.spring_N_per_m * (free - length)
+        assert abs(q) < 1e-9 * MASS * G, (w, q)
+
+
+def roll_steer(graph, hp, axle):
+    """The axle's mean steer per unit body roll [rad/rad] from its corner alone: its bump steer
+    b (steer toward the left per metre of wheel-centre travel, central differences of the closure
+    at fixed rack) times the travel per roll, -track/2 (the left wheel drops as the body rolls
+    right; the mirrored right wheel rises and steers the same way)."""
+    ax = graph.axles[axle]
+    c = ax.corner
+    solver = _closure_solver(graph, c)
+    xs = m.sym("x", POSE_SIZE)
+    probe = m.Function(
+        "p", [xs, graph.hp], [c.wheel_centre(xs), c.spin_axis(xs), c.contact_point(xs, m.vertcat(0, 0, 1))]
+    )
+    x0 = m.to_numpy(m.Function("x0", [graph.hp], [c.design_pose()])(hp)).ravel()
+    l0 = m.to_float(m.Function("l0", [graph.hp], [c.design_coordinate])(hp))
+    step = 1e-5
+    z, steer = [], []
+    for dl in (step, -step):
+        x = m.to_numpy(solver(x0, np.concatenate([[l0 + dl, 0.0], hp]))).ravel()
+        centre, spin, _ = (m.to_numpy(v).ravel() for v in probe(x, hp))
+        heading = np.cross(spin, [0, 0, 1.0])
+        z.append(centre[2])
+        steer.append(math.atan2(-heading[1], -heading[0]))
+    bump = (steer[0] - steer[1]) / (z[0] - z[1])
+    track = -2 * m.to_numpy(probe(x0, hp)[2]).ravel()[1]
+    return -bump * track / 2
+
+
+@pytest.fixture(scope="module")
+def linear_car():
+    graph, hp, cog = build(LinearTyre(C_WHEEL))
+    return graph, hp, cog, graph.solve(hp, np.linspace(0.0, 2.0, 5), grip=False)
+
+
+def test_linear_tyre_is_the_bicycle_model(linear_car):
+    graph, hp, cog, curve = linear_car
+    assert curve.converged.all()
+    p = curve.performance
+    roll_per_g = p["roll_gradient_deg_per_g"]
+    eps_f, eps_r = roll_steer(graph, hp, "front"), roll_steer(graph, hp, "rear")
+    c_axle = 2 * C_WHEEL
+    bicycle = FRONT_MASS * G / c_axle - (MASS - FRONT_MASS) * G / c_axle
+    road = bicycle + eps_r * roll_per_g
+    assert p["road_wheel_understeer_gradient_deg_per_g"] == pytest.approx(road, rel=1e-6)
+    assert p["understeer_gradient_deg_per_g"] == pytest.approx(road - eps_f * roll_per_g, rel=1e-6)
+    print(
+        f"bicycle {bicycle:.6f}, road wheel {p['road_wheel_understeer_gradient_deg_per_g']:.6f} "
+        f"(expected {road:.6f}), steering wheel {p['understeer_gradient_deg_per_g']:.6f} "
+        f"(expected {road - eps_f * roll_per_g:.6f}); roll steer front {eps_f:.5f}, rear {eps_r:.5f}"
+    )
+    # the balances hold with the ISO-W lateral axis too
+    row = row_at(curve, 4)
+    total = sum(wheel_loads(row, w, "wheel")[0] for w in WHEELS)
+    n, fwd, left = ground_frame(row["roll_deg"], row["pitch_deg"])
+    b = math.radians(row["body_slip_deg"])
+    assert abs(total @ np.cross(n, math.cos(b) * fwd + math.sin(b) * left) - MASS * 2.0) < 1e-9 * MASS * G
