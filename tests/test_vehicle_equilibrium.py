@@ -234,3 +234,41 @@ def test_linear_tyre_is_the_bicycle_model(linear_car):
     n, fwd, left = ground_frame(row["roll_deg"], row["pitch_deg"])
     b = math.radians(row["body_slip_deg"])
     assert abs(total @ np.cross(n, math.cos(b) * fwd + math.sin(b) * left) - MASS * 2.0) < 1e-9 * MASS * G
+
+
+def test_stiff_springs_and_bars_leave_the_bicycle_model(linear_car):
+    """Springs and bars x 1e6: the heave is only the steering's own lift (KPI, second order in the
+    rack travel, micrometres) and the road-wheel understeer gradient the bicycle model's."""
+    soft = linear_car[3]
+    graph, hp, _ = build(LinearTyre(C_WHEEL), stiff=1e6)
+    curve = graph.solve(hp, np.linspace(0.0, 2.0, 5), grip=False)
+    assert curve.converged.all()
+    assert abs(soft.columns["heave_mm"][-1]) > 0.3  # the soft car sinks visibly at 2 m/s²
+    assert abs(curve.columns["heave_mm"][-1]) < 1e-3
+    bicycle = (FRONT_MASS - (MASS - FRONT_MASS)) * G / (2 * C_WHEEL)
+    p = curve.performance
+    assert p["road_wheel_understeer_gradient_deg_per_g"] == pytest.approx(bicycle, rel=1e-5)
+    assert p["understeer_gradient_deg_per_g"] == pytest.approx(bicycle, rel=1e-4)
+    # what is left of the roll: the castor lifts one steered front wheel and drops the other
+    assert 0 < p["roll_gradient_deg_per_g"] < 0.01
+    print(
+        f"stiff: roll {p['roll_gradient_deg_per_g']:.5f} deg/g, heave {curve.columns['heave_mm'][-1]:.2e} mm"
+    )
+
+
+ODD = ("sw_angle_deg", "rack_travel_mm", "body_slip_deg", "roll_deg", "rack_force_N",
+       "mean_front_steer_deg", "mean_rear_steer_deg", "fy_N", "mz_Nm", "slip_deg", "steer_deg",
+       "contact_y_mm")  # fmt: skip
+PARTNER = {"fl": "fr", "fr": "fl", "rl": "rr", "rr": "rl"}
+
+
+def test_right_turn_mirrors_the_left_one(car, curve):
+    graph, hp, _ = car
+    right = graph.solve(hp, -curve.ay_mps2, grip=False)
+    assert right.converged.all()
+    for k, values in right.columns.items():
+        wheel, _, quantity = k.partition("_")
+        mirrored = f"{PARTNER[wheel]}_{quantity}" if wheel in PARTNER else k
+        sign = -1.0 if (quantity if wheel in PARTNER else k) in ODD else 1.0
+        scale = 1.0 + np.max(np.abs(curve.columns[mirrored]))
+        assert np.max(np.abs(values - sign * curve.columns[mirrored])) < 1e-9 * scale, k
