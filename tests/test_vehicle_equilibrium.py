@@ -272,3 +272,24 @@ def test_right_turn_mirrors_the_left_one(car, curve):
         sign = -1.0 if (quantity if wheel in PARTNER else k) in ODD else 1.0
         scale = 1.0 + np.max(np.abs(curve.columns[mirrored]))
         assert np.max(np.abs(values - sign * curve.columns[mirrored])) < 1e-9 * scale, k
+
+
+def test_grip_limit_is_a_fold(car):
+    """Beyond the grip limit the points fail (NaN, flagged); below it the solution's rate in ay
+    grows as (ay* - ay)^(-1/2), the signature of the fold where the equilibrium ends."""
+    graph, hp, _ = car
+    beyond = graph.solve(hp, np.linspace(0.0, 10.0, 11))
+    limit = beyond.grip_limit_mps2
+    assert 8.0 < limit < 9.0
+    assert list(beyond.converged) == [True] * 9 + [False] * 2
+    assert np.isnan(beyond.columns["sw_angle_deg"][9:]).all()
+    rates = []
+    for gap in (1e-3, 1e-4):
+        below = graph.solve(
+            hp, np.concatenate([np.linspace(0.0, limit - 1e-2, 20), [limit - gap]]), grip=False
+        )
+        assert below.converged.all()
+        dz, _ = graph.tangent(below.states[-1], limit - gap, hp)
+        rates.append(np.linalg.norm(m.to_numpy(dz)))
+    assert rates[1] / rates[0] == pytest.approx(math.sqrt(10.0), rel=0.05)
+    print(f"grip limit {limit:.6f} m/s²")
