@@ -137,46 +137,71 @@ def _closure_solver(graph, corner):
     return m.rootfinder("fd", g, tol=1e-15, max_iter=30)
 
 
+def corner_in_own_frame(graph, curve, i, k):
+    """Wheel k of solution i: its corner, state, rack travel and loads in the corner's own frame."""
+    w = WHEELS[k]
+    row, z = row_at(curve, i), curve.states[i]
+    axle = "front" if w[0] == "f" else "rear"
+    y = z[5 + 8 * k : 13 + 8 * k]
+    rack = 0.0 if axle == "rear" else (1e-3 * row["rack_travel_mm"] * (-1 if w[1] == "r" else 1))
+    force, moment, contact = wheel_loads(row, w)
+    mirror = np.array([1.0, -1.0, 1.0])
+    if w[1] == "r":  # into the corner's own (left) frame; a moment mirrors with a minus
+        force, moment, contact = mirror * force, -mirror * moment, mirror * contact
+    return graph.axles[axle], y[:POSE_SIZE], y[POSE_SIZE], rack, force, moment, contact
+
+
+def virtual_work(graph, hp, corner, x, length, rack, force, moment, contact, along, step=1e-6):
+    """Work of the loads per unit ``along`` ("L" or "s", the other held), with the material
+    displacement of the contact point and the knuckle's rotation by central differences of the
+    corner's own closure (a second method to the graph's implicit-function theorem)."""
+    solver = _closure_solver(graph, corner)
+    xs = m.sym("x", POSE_SIZE)
+    orient = m.Function("R", [xs, graph.hp], [corner.orientation(xs)])
+    r0 = m.to_numpy(orient(x, hp))
+    moved, turned = [], []
+    for d in (step, -step):
+        held = [length + d, rack] if along == "L" else [length, rack + d]
+        xn = m.to_numpy(solver(x, np.concatenate([held, hp]))).ravel()
+        rot = m.to_numpy(orient(xn, hp)) @ r0.T
+        moved.append(xn[:3] + rot @ (contact - x[:3]))
+        turned.append(0.5 * np.array([rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]]))
+    v = (moved[0] - moved[1]) / (2 * step)
+    omega = (turned[0] - turned[1]) / (2 * step)
+    return force @ v + moment @ omega, v
+
+
 def test_each_corner_generalised_force_by_finite_differences(car, curve):
-    """Q on L from the reported loads: material displacement of the contact point per dL,
-    by central differences of the corner's own closure (a second method to the graph's IFT)."""
+    """Q on L from the reported loads, the spring and the bar is zero at every corner."""
     graph, hp, _ = car
     i = 6  # ay = 6 m/s²
-    row, z = row_at(curve, i), curve.states[i]
+    row = row_at(curve, i)
     track = {a: -2e-3 * row_at(curve, 0)[f"{a[0]}l_contact_y_mm"] for a in ("front", "rear")}
-    step = 1e-6
     for k, w in enumerate(WHEELS):
+        ax, x, length, rack, force, moment, contact = corner_in_own_frame(graph, curve, i, k)
+        q_tyre, v = virtual_work(graph, hp, ax.corner, x, length, rack, force, moment, contact, "L")
         axle = "front" if w[0] == "f" else "rear"
-        ax = graph.axles[axle]
-        c = ax.corner
-        solver = _closure_solver(graph, c)
-        y = z[5 + 8 * k : 13 + 8 * k]
-        x, length = y[:POSE_SIZE], y[POSE_SIZE]
-        rack = 0.0 if axle == "rear" else (1e-3 * row["rack_travel_mm"] * (-1 if w[1] == "r" else 1))
-        xs = m.sym("x", POSE_SIZE)
-        orient = m.Function("R", [xs, graph.hp], [c.orientation(xs)])
-        force, moment, contact = wheel_loads(row, w)
-        mirror = np.array([1.0, -1.0, 1.0])
-        if w[1] == "r":  # into the corner's own (left) frame; a moment mirrors with a minus
-            force, moment, contact = mirror * force, -mirror * moment, mirror * contact
-        r0 = m.to_numpy(orient(x, hp))
-        moved, turned = [], []
-        for dl in (step, -step):
-            xn = m.to_numpy(solver(x, np.concatenate([[length + dl, rack], hp]))).ravel()
-            rn = m.to_numpy(orient(xn, hp))
-            moved.append(xn[:3] + rn @ r0.T @ (contact - x[:3]))
-            skew = rn @ r0.T
-            turned.append(
-                0.5 * np.array([skew[2, 1] - skew[1, 2], skew[0, 2] - skew[2, 0], skew[1, 0] - skew[0, 1]])
-            )
-        v = (moved[0] - moved[1]) / (2 * step)
-        omega = (turned[0] - turned[1]) / (2 * step)
-        other = WHEELS[k ^ 1]
         k_bar = (BAR_F if axle == "front" else BAR_R) * 180 / math.pi / track[axle] ** 2
-        bar = -k_bar * 1e-3 * (row[f"{w}_travel_mm"] - row[f"{other}_travel_mm"])
+        bar = -k_bar * 1e-3 * (row[f"{w}_travel_mm"] - row[f"{WHEELS[k ^ 1]}_travel_mm"])
         free = m.to_float(m.Function("f", [graph.hp], [ax.free_length_m])(hp))
-        q = force @ v + moment @ omega + bar * v[2] + ax.spring_N_per_m * (free - length)
+        q = q_tyre + bar * v[2] + ax.spring_N_per_m * (free - length)
         assert abs(q) < 1e-9 * MASS * G, (w, q)
+
+
+def test_rack_force_by_finite_differences(car, curve):
+    """The rack force: the front tyres' work per unit rack travel at fixed L, the right wheel's
+    rack travel being -s in its mirror frame; positive (centring) in the left turn."""
+    graph, hp, _ = car
+    for i in (2, 6):
+        work = 0.0
+        for k, sign in ((0, 1.0), (1, -1.0)):
+            ax, x, length, rack, force, moment, contact = corner_in_own_frame(graph, curve, i, k)
+            work += sign * virtual_work(graph, hp, ax.corner, x, length, rack, force, moment, contact, "s")[0]
+        # the front-left wheel steers left (its yaw rate is positive) as s grows: centring is -Q_s
+        reported = curve.columns["rack_force_N"][i]
+        assert curve.columns["rack_travel_mm"][i] > 0 and curve.columns["sw_angle_deg"][i] > 0
+        assert reported > 100.0
+        assert abs(reported - (-work)) < 1e-6 * abs(reported)
 
 
 def roll_steer(graph, hp, axle):
