@@ -63,17 +63,24 @@ def ground_normal(roll, pitch):
 
 
 @dataclass
-class _Corner:
-    """One corner type built once (its left corner) and how the car uses it."""
+class _Axle:
+    """An axle: its left corner (built once; the right is its mirror image), tyre, spring, bar."""
 
     corner: object
     rack: bool  # steered: the front; the rear's inner track-rod point is fixed (rack travel 0)
     tyre: object
     spring_N_per_m: float
-    free_length_m: object  # None until the design preload is known
-    bar_N_per_m: object = None
-    design_wheel_z: object = None
-    track_m: object = None
+    free_length_m: object  # None until the design preload sets it [m]
+    design_contact: object  # the left contact point at design, ground z up [m]
+    bar_N_per_m: object  # the bar's rate at the wheels k_w [N/m]
+
+    @property
+    def track_m(self):
+        return -2 * self.design_contact[1]
+
+    @property
+    def design_wheel_z(self):
+        return self.corner.wheel_centre(self.corner.design_pose())[2]
 
 
 @dataclass
@@ -92,8 +99,8 @@ class VehicleCurve:
 class VehicleGraph:
     """The whole car: front corner (hardpoints ``hp`` symbolic), rear corner (numbers), car data.
 
-    ``front_suspension``: the front corner's type name; ``front_tyre``, ``front_loaded_radius_mm``
-    and the front's static camber and toe [deg]; ``rear`` a
+    ``front_suspension``: the front corner's type name; ``front_tyre`` and the front's static
+    camber and toe [deg] (its loaded radius is ``car.loaded_radius_mm``); ``rear`` a
     :class:`~suspopt.loadcases.whole_car.RearAxle`; ``car`` a :class:`Car`; ``front_setup`` an
     :class:`AxleSetup`; ``steering`` a :class:`Steering`.
     """
@@ -118,20 +125,12 @@ class VehicleGraph:
         self.axles = {}
         for name, c, tyre, setup, rack in (("front", front, front_tyre, front_setup, True),
                                            ("rear", back, rear.tyre, rear.setup, False)):  # fmt: skip
-            ax = _Corner(
-                c,
-                rack,
-                tyre,
-                setup.spring_rate_N_per_mm * 1e3,
-                None if setup.spring_free_length_mm is None else setup.spring_free_length_mm * 1e-3,
-            )
+            free = setup.spring_free_length_mm
             contact = c.contact_point(c.design_pose(), m.vertcat(0, 0, 1))
-            ax.track_m = -2 * contact[1]
             # roll stiffness at the wheels K [N m/rad] = k_w track² (equal and opposite forces k_w dz)
-            ax.bar_N_per_m = setup.anti_roll_bar_Nm_per_deg * _DEG / ax.track_m**2
-            ax.design_wheel_z = c.wheel_centre(c.design_pose())[2]
-            ax.design_contact = contact
-            self.axles[name] = ax
+            bar = setup.anti_roll_bar_Nm_per_deg * _DEG / (2 * contact[1]) ** 2
+            self.axles[name] = _Axle(c, rack, tyre, setup.spring_rate_N_per_mm * 1e3,
+                                     None if free is None else free * 1e-3, contact, bar)  # fmt: skip
         # the design ground: through the front and rear design contact points (level if they agree)
         cf, cr = self.axles["front"].design_contact, self.axles["rear"].design_contact
         self.design_pitch = -m.atan((cr[2] - cf[2]) / (cr[0] - cf[0]))
@@ -200,7 +199,7 @@ class VehicleGraph:
             "steer": steer, "camber": -lean, "travel": travel, "x": x, "length": length, "rack": rack,
         }  # fmt: skip
 
-    def _wheels(self, z, ay, bar=True):
+    def _wheels(self, z, ay):
         """The four wheels of unknowns z at ay, and the body quantities."""
         heave, roll, pitch, s, beta = (z[i] for i in range(len(BODY)))
         states = [z[len(BODY) + STATE_SIZE * i : len(BODY) + STATE_SIZE * (i + 1)] for i in range(4)]
@@ -219,7 +218,7 @@ class VehicleGraph:
         for i, (w, y) in enumerate(zip(WHEELS, states, strict=True)):
             ax = self._corner_of(w)
             other = travels[i ^ 1]  # the same axle's other wheel
-            bar_force = -ax.bar_N_per_m * (travels[i] - other) if bar else 0.0
+            bar_force = -ax.bar_N_per_m * (travels[i] - other)
             out[w] = self._wheel(w, y, n, s, self.speed * v_hat, yaw_rate, fz[i], bar_force)
             out[w]["fz"] = fz[i]
         body = {"n": n, "v_hat": v_hat, "heave": heave, "roll": roll, "pitch": pitch, "s": s, "beta": beta}
@@ -262,7 +261,7 @@ class VehicleGraph:
         design = [name for name, ax in self.axles.items() if ax.free_length_m is None]
         for name in design:
             self.axles[name].free_length_m = 0.0
-        wheels, _ = self._wheels(z0, 0.0, bar=False)  # at design the bar is slack anyway
+        wheels, _ = self._wheels(z0, 0.0)  # at design the bar is slack
         for name in design:
             ax = self.axles[name]
             # q = q_tyre + k (L_free - L) = 0; evaluated with L_free = 0 it is q_tyre - k L
