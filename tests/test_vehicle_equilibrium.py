@@ -318,3 +318,28 @@ def test_grip_limit_is_a_fold(car):
         rates.append(np.linalg.norm(m.to_numpy(dz)))
     assert rates[1] / rates[0] == pytest.approx(math.sqrt(10.0), rel=0.05)
     print(f"grip limit {limit:.6f} m/s²")
+
+
+def test_derivatives_reach_the_front_hardpoints(car, curve):
+    """d(steering-wheel angle, roll at ay = 4)/d(hp) by AD through the rootfinder = central
+    differences of solved curves (the design preload moves with the hardpoints)."""
+    from suspopt.model.vehicle import OUT
+
+    graph, hp, _ = car
+    i, ay = 4, 4.0
+    z0, hp_x = m.msym("z0", len(curve.states[i])), m.msym("hp", graph.n_hp)
+    z = graph.rootfinder(z0, ay, hp_x)
+    out = graph.outputs(z, ay, hp_x)[0]
+    picks = [OUT.index("sw_angle_deg"), OUT.index("roll_deg")]
+    jac = m.Function("j", [z0, hp_x], [m.jacobian(m.vertcat(*[out[k] for k in picks]), hp_x)])
+    ad = m.to_numpy(jac(curve.states[i], hp))
+    step = 1e-6
+    for coord in (2, 3 * 2 + 2, 3 * 3 + 1):  # h1 z, h3 z, h4 y
+        values = []
+        for d in (step, -step):
+            moved = hp.copy()
+            moved[coord] += d
+            c = graph.solve(moved, curve.ay_mps2[: i + 1], grip=False)
+            values.append([c.columns["sw_angle_deg"][i], c.columns["roll_deg"][i]])
+        fd = (np.array(values[0]) - np.array(values[1])) / (2 * step)
+        assert np.allclose(ad[:, coord], fd, rtol=1e-5, atol=1e-6), (coord, ad[:, coord], fd)
