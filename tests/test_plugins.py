@@ -30,8 +30,8 @@ from suspopt.tyres.base import TyreModel
 
 @dataclass(frozen=True)
 class LinearTyre(TyreModel):
-    kind: ClassVar[str] = "linear"
-    label: ClassVar[str] = "linear"
+    kind: ClassVar[str] = "proportional"  # "linear" is built in
+    label: ClassVar[str] = "proportional"
     keys: ClassVar[frozenset] = frozenset({{"stiffness_N_per_deg"}})
     camber_input: ClassVar[bool] = False
     lateral_axis: ClassVar[str] = "body"
@@ -45,7 +45,7 @@ class LinearTyre(TyreModel):
         return "tyre.stiffness_N_per_deg"
 
     def to_toml(self):
-        return ["", "[tyre]", 'model = "linear"', f"stiffness_N_per_deg = {{self.stiffness_N_per_deg!r}}"]
+        return ["", "[tyre]", 'model = "proportional"', f"stiffness_N_per_deg = {{self.stiffness_N_per_deg!r}}"]
 
     @classmethod
     def from_toml(cls, table, source):
@@ -69,7 +69,7 @@ from suspopt.io.problem import problem_from_dict, problem_to_toml
 doc = tomllib.loads(resources.files("suspopt").joinpath("data", "thesis_mcpherson.toml").read_text())
 base = suspopt.evaluate(problem_from_dict(doc, "thesis.toml"))
 doc["suspension"] = {"type": "strut"}
-doc["tyre"] = {"model": "linear"}
+doc["tyre"] = {"model": "proportional"}
 problem = problem_from_dict(doc, "plugin.toml")
 again = problem_from_dict(tomllib.loads(problem_to_toml(problem)), "again.toml")
 result = suspopt.evaluate(problem)
@@ -93,7 +93,7 @@ def plugin_run(tmp_path_factory):
     info.mkdir()
     (info / "METADATA").write_text("Metadata-Version: 2.1\nName: tiny-plugin\nVersion: 0.1\n")
     (info / "entry_points.txt").write_text(
-        "[suspopt.tyres]\nlinear = tiny_plugin:LinearTyre\n\n[suspopt.corners]\nstrut = tiny_plugin:SPEC\n"
+        "[suspopt.tyres]\nproportional = tiny_plugin:LinearTyre\n\n[suspopt.corners]\nstrut = tiny_plugin:SPEC\n"
     )
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(site), str(ROOT)]))
     out = subprocess.run([sys.executable, "-c", RUN], capture_output=True, text=True, env=env, timeout=300)
@@ -104,7 +104,7 @@ def plugin_run(tmp_path_factory):
 @pytest.mark.slow  # a fresh interpreter with a plug-in package
 def test_the_registries_find_the_plugins(plugin_run):
     assert plugin_run["corners"] == ["mcpherson", "double_wishbone", "strut"]
-    assert plugin_run["tyres"] == ["pacejka87", "mf61", "linear"]
+    assert plugin_run["tyres"] == ["pacejka87", "mf61", "linear", "proportional"]
     assert plugin_run["label"] == "strut corner" and plugin_run["tyre"] == "LinearTyre"
     assert plugin_run["round_trip"]
 
