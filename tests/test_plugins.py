@@ -45,7 +45,8 @@ class LinearTyre(TyreModel):
         return "tyre.stiffness_N_per_deg"
 
     def to_toml(self):
-        return ["", "[tyre]", 'model = "proportional"', f"stiffness_N_per_deg = {{self.stiffness_N_per_deg!r}}"]
+        return ["", "[tyre]", 'model = "proportional"',
+                f"stiffness_N_per_deg = {{self.stiffness_N_per_deg!r}}"]
 
     @classmethod
     def from_toml(cls, table, source):
@@ -93,7 +94,8 @@ def plugin_run(tmp_path_factory):
     info.mkdir()
     (info / "METADATA").write_text("Metadata-Version: 2.1\nName: tiny-plugin\nVersion: 0.1\n")
     (info / "entry_points.txt").write_text(
-        "[suspopt.tyres]\nproportional = tiny_plugin:LinearTyre\n\n[suspopt.corners]\nstrut = tiny_plugin:SPEC\n"
+        "[suspopt.tyres]\nproportional = tiny_plugin:LinearTyre\n\n"
+        "[suspopt.corners]\nstrut = tiny_plugin:SPEC\n"
     )
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(site), str(ROOT)]))
     out = subprocess.run([sys.executable, "-c", RUN], capture_output=True, text=True, env=env, timeout=300)
