@@ -1,10 +1,11 @@
 """Problem files: vehicle, hardpoints, tyre, load case and performance windows.
 
-A problem is a TOML file (see ``problems/thesis_mcpherson.toml``). It is read into frozen
-dataclasses that validate themselves; every mistake is one :class:`~suspopt.errors.ProblemError`
-whose message names the file and the dotted key. Hardpoints are stored in suspopt's frame
-(x rearward, y right, z up, mm, left corner); a file in ISO 8855 (x forward, y left, z up) is
-converted on load.
+A problem is a TOML file (see ``problems/thesis_mcpherson.toml``; a whole car, ``[load_case]
+type = "vehicle"``, adds ``[front]``, ``[rear]`` and ``[steering]``: ``problems/thesis_vehicle.toml``).
+It is read into frozen dataclasses that validate themselves; every mistake is one
+:class:`~suspopt.errors.ProblemError` whose message names the file and the dotted key. Hardpoints
+are stored in suspopt's frame (x rearward, y right, z up, mm, left corner); a file in ISO 8855
+(x forward, y left, z up) is converted on load.
 """
 
 from __future__ import annotations
@@ -60,8 +61,11 @@ class PerformanceWindows:
 
 @dataclass(frozen=True)
 class Problem:
-    """Everything the model needs for one corner and its axle.
+    """Everything the model needs for one corner and its axle, or for the whole car.
 
+    ``vehicle`` is the load case's ``vehicle_type``: the front axle's :class:`Vehicle` for
+    ``"axle"``, the whole car's :class:`~suspopt.loadcases.whole_car.Car` for ``"vehicle"`` (whose
+    load case holds the rear corner, the springs and bars, and the steering ratio).
     ``hardpoints_mm`` maps the points of the suspension type (``h1`` .. ``h8`` for McPherson,
     ``lower_front_pivot`` .. ``damper_upper`` for a double wishbone) to (x, y, z) in suspopt's
     frame (x rearward, y right, z up) for the left corner.
@@ -69,7 +73,7 @@ class Problem:
 
     name: str
     hardpoints_mm: dict
-    vehicle: Vehicle
+    vehicle: Vehicle  # or a Car: the load case's vehicle_type
     tyre: TyreModel  # a member of the tyre registry (suspopt.tyres)
     load_case: LoadCase  # a member of the load-case registry (suspopt.loadcases)
     performance: PerformanceWindows
@@ -108,13 +112,20 @@ class Problem:
                 "leave static_camber_deg and static_toe_deg out"
             )
         check_mechanism(self.hardpoints_mm)
+        if not isinstance(self.vehicle, self.load_case.vehicle_type):
+            need, got = self.load_case.vehicle_type.__name__, type(self.vehicle).__name__
+            raise ProblemError(f"vehicle: a {self.load_case.kind!r} load case needs a {need}, got a {got}")
+        check_front = getattr(self.load_case, "check_front", None)  # the whole car: its rear axle
+        if check_front is not None:
+            check_front(self.vehicle, self.suspension, self.hardpoints_mm)
         if not isinstance(self.tyre, TyreModel):
             raise ProblemError("tyre: give [tyre.lateral] and [tyre.aligning] (Pacejka '87) or a file")
         finite("wheel.static_camber_deg", self.static_camber_deg, low=-10, high=10)
         finite("wheel.static_toe_deg", self.static_toe_deg, low=-10, high=10)
         wc, ws = self.performance.on_centre_window_mps2, self.performance.drop_window_mps2
         for key, (_, hi) in (("on_centre_window_mps2", wc), ("drop_window_mps2", ws)):
-            if hi > self.load_case.ay_max_mps2 + 1e-12:
+            # ay_max_mps2 None: "grip" of a whole car, resolved (and the windows checked) by its graph
+            if self.load_case.ay_max_mps2 is not None and hi > self.load_case.ay_max_mps2 + 1e-12:
                 raise ProblemError(
                     f"performance.{key}: upper end {hi:g} m/s² is beyond load_case.ay_max_mps2 "
                     f"= {self.load_case.ay_max_mps2:g}"
@@ -180,6 +191,17 @@ _SCHEMA = {
     },
 }  # fmt: skip
 _TABLES = ("problem", "suspension", "vehicle", "hardpoints", "wheel", "tyre", "load_case", "performance")
+_CAR_TABLES = ("front", "rear", "steering")  # read by a whole-car load case (its TABLES)
+# keys of the axle's [vehicle] that a whole car does not take, and why
+_NOT_CAR_KEYS = {
+    "roll_gradient_deg_per_g": "the roll gradient of a whole car is a result (of its springs, bars and "
+    "roll centres), not an input; leave it out",
+    "front_axle_mass_kg": "a whole car gives mass_kg and cog_behind_front_axle_mm; the front axle's "
+    "share follows",
+    "track_width_m": "a whole car's tracks come from its wheel centres (hardpoints, rear.hardpoints)",
+    "track_width_mm": "a whole car's tracks come from its wheel centres (hardpoints, rear.hardpoints)",
+    "cog_height_m": "a whole car gives cog_height_mm",
+}
 
 WINDOWS = ("on_centre_window_mps2", "drop_window_mps2")
 
@@ -248,7 +270,19 @@ def _check_type_of_points(hardpoints, suspension: str, named: bool) -> None:
 def problem_from_dict(doc: dict, source: str = "<memory>") -> Problem:
     """Build a :class:`Problem` from a parsed TOML document; errors name ``source``."""
     try:
-        check_keys(doc, set(_TABLES), "")
+        case_table = doc.get("load_case", {})
+        kind = loadcases.DEFAULT
+        if isinstance(case_table, dict):  # a load_case that is no table is reported below
+            kind = case_table.get("type", kind)
+        case = loadcases.get(kind)
+        extra = getattr(case, "TABLES", ())  # the tables a load case reads beside [load_case]
+        for name in _CAR_TABLES:
+            if name in doc and name not in extra:
+                raise ProblemError(
+                    f'{name}: only a whole-car problem ([load_case] type = "vehicle") reads [{name}]; '
+                    f'this one is "{kind}", which would ignore it'
+                )
+        check_keys(doc, {*_TABLES, *extra}, "")
         meta = _table(doc, "problem")
         frame = meta.get("frame", FRAMES[0])
         if frame not in FRAMES:
@@ -257,11 +291,11 @@ def problem_from_dict(doc: dict, source: str = "<memory>") -> Problem:
             raise ProblemError(f"problem.length_unit: only 'mm' is supported, got {meta['length_unit']!r}")
         suspension = _table(doc, "suspension").get("type", corners.DEFAULT)
         points = corners.get(suspension).points
-        case_table = doc.get("load_case", {})
-        kind = loadcases.DEFAULT
-        if isinstance(case_table, dict):  # a load_case that is no table is reported below
-            kind = case_table.get("type", kind)
-        case = loadcases.get(kind)
+        veh_doc = doc.get("vehicle", {})
+        if extra and isinstance(veh_doc, dict):
+            for key in veh_doc:
+                if key in _NOT_CAR_KEYS:
+                    raise ProblemError(f"vehicle.{key}: {_NOT_CAR_KEYS[key]}")
         veh = _table(doc, "vehicle", case.vehicle_type.table_keys())  # its own check of what is missing
         _table(doc, "wheel")
         tyre_doc = doc.get("tyre", {})
@@ -279,9 +313,19 @@ def problem_from_dict(doc: dict, source: str = "<memory>") -> Problem:
             hardpoints[h] = (-x, -y, z) if frame == "iso8855" else (x, y, z)
         wheel = doc.get("wheel", {})
         vehicle, tyre = case.vehicle_type.from_toml(veh), tyres.from_toml(tyre_table, source)
-        load_case = case.from_toml(lc)
+        if extra:
+            tables = {name: doc[name] for name in extra if name in doc}
+            load_case = case.from_toml(lc, tables, source, iso8855=frame == "iso8855")
+        else:
+            load_case = case.from_toml(lc)
         grip = None  # the grip limit, computed only for a file that refers to it
-        if getattr(load_case, "at_grip_limit", False) or any(k.endswith("_of_grip") for k in perf):
+        of_grip = [k for k in perf if k.endswith("_of_grip")]
+        if not isinstance(vehicle, Vehicle) and of_grip:
+            raise ProblemError(
+                f"performance.{of_grip[0]}: give the windows of a whole car in m/s² (its grip limit is "
+                "found by the vehicle graph, not when the file is read)"
+            )
+        if isinstance(vehicle, Vehicle) and (getattr(load_case, "at_grip_limit", False) or of_grip):
             grip = grip_limit_mps2(vehicle, tyre, source)
             load_case = load_case.at_grip(grip)
         return Problem(
