@@ -8,6 +8,7 @@ import logging
 from suspopt.cli.common import add_convention_arg, add_problem_args, offset_problem, output_dir, parse_offsets
 from suspopt.core.units import unit_of
 from suspopt.core.validate import printable
+from suspopt.errors import ProblemError
 
 log = logging.getLogger("suspopt")
 
@@ -23,9 +24,10 @@ def add_parser(subparsers):
 
 def _table(title: str, values: dict) -> str:
     lines = [title]
+    width = max([28, *(len(k) + 2 for k in values)])
     for k, v in values.items():
         shown = "failed" if v is None else f"{v:12.4f}"
-        lines.append(f"  {k:<28s}{shown:>12s} {unit_of(k)}")
+        lines.append(f"  {k:<{width}s}{shown:>12s} {unit_of(k)}")
     return "\n".join(lines)
 
 
@@ -36,6 +38,8 @@ def run(args) -> int:
     problem = load_problem(args.problem)
     offsets = parse_offsets(args.offset, problem)
     offset_problem(problem, args.offset)  # the moved points within the problem's bounds
+    if args.plot and problem.load_case.kind == "vehicle":
+        raise ProblemError("--plot: the whole car's figures are not drawn yet; use --json for its curve")
     if args.plot:
         output_dir(args.plot, "--plot")
     result = evaluate(problem, offsets, convention=args.convention)

@@ -15,11 +15,14 @@ DEFAULT_RATE_FORM = "per_deg"
 
 # suffix -> unit, longest suffix first so that "_N_per_deg" wins over "_deg"
 SUFFIX_UNITS = (
+    ("_g_per_100deg", "g/100°"),
+    ("_deg_per_g", "deg/g"),
     ("_N_per_deg", "N/deg"),
     ("_N_per_mps2", "N/(m/s²)"),
     ("_mps2", "m/s²"),
     ("_deg", "deg"),
     ("_mm", "mm"),
+    ("_Nm", "N·m"),
     ("_N", "N"),
 )
 

@@ -276,8 +276,9 @@ class VehicleTurn(LoadCase):
 
     def _axle_only(self, what: str):
         raise ProblemError(
-            f'load_case.type = "vehicle": {what} belongs to the front axle\'s load case; the whole car '
-            "is evaluated by the vehicle graph, not by the axle graph"
+            f'load_case.type = "vehicle": {what} belongs to the front axle\'s load case. A whole-car '
+            "problem is evaluated by `suspopt evaluate` (and suspopt.evaluate) so far; sweep, analyze "
+            '--with-model, inverse, tolerance, pareto and kinematics take [load_case] type = "axle"'
         )
 
     def start_table(self, vehicle, tyre, source: str = "<memory>"):

@@ -105,6 +105,8 @@ def evaluate(problem, offsets: dict | None = None, convention: str = "iso") -> R
         raise ProblemError(f"convention: {convention!r} is not one of {', '.join(CONVENTIONS)}")
     offsets = dict(offsets or {})
     config = problem.with_offsets(offsets)
+    if problem.load_case.kind == "vehicle":
+        return _evaluate_vehicle(problem, config, offsets, convention)
     engine = engine_for(problem)
     hp = flat_m(config.hardpoints_mm)[None, :]
     factors = engine.design_factors(hp, convention)[0]
@@ -120,6 +122,43 @@ def evaluate(problem, offsets: dict | None = None, convention: str = "iso") -> R
         offsets=offsets,
         convention=convention,
         centring=None if batch.centring[0] is None else bool(batch.centring[0]),
+        notes=factor_notes(problem.suspension),
+    )
+
+
+def _evaluate_vehicle(problem, config, offsets: dict, convention: str) -> Result:
+    """:func:`evaluate` of a whole-car problem: the front corner's design factors and the whole
+    car's curve and on-centre performance (:mod:`suspopt.model.vehicle`)."""
+    from suspopt.core import maths as m
+    from suspopt.model.axle import AxleGraph, design_factor_expressions
+    from suspopt.model.vehicle import VEHICLE_PERFORMANCE, vehicle_curve
+
+    hp = flat_m(config.hardpoints_mm)
+    front = AxleGraph(problem)  # the front corner's geometry only: its design factors
+    factors = m.to_numpy(
+        m.Function("factors", [front.hp], [design_factor_expressions(front, convention)])(hp)
+    ).ravel()
+    curve = vehicle_curve(problem, hp)
+    table = pd.DataFrame({"ay_mps2": curve.ay_mps2, **curve.columns})
+    table["converged"] = curve.converged
+    converged = bool(curve.converged.all()) and bool(curve.performance)
+    perf = {**curve.performance, "grip_limit_mps2": curve.grip_limit_mps2}
+    if not curve.converged.any():
+        error = "no equilibrium of the whole car at ay = 0 (straight ahead)"
+    elif not curve.converged.all():
+        bad = curve.ay_mps2[~curve.converged][0]
+        error = f"no equilibrium of the whole car at ay = {bad:.6g} m/s² (beyond its grip limit?)"
+    else:
+        error = ""
+    return Result(
+        design_factors={k: finite_or_none(v) for k, v in zip(DESIGN_FACTORS, factors, strict=True)},
+        performance={k: finite_or_none(perf.get(k)) if converged else None for k in VEHICLE_PERFORMANCE},
+        curve=table,
+        converged=converged,
+        error=error,
+        offsets=offsets,
+        convention=convention,
+        centring=None if not converged else bool((table["rack_force_N"].iloc[1:] > 0).all()),
         notes=factor_notes(problem.suspension),
     )
 

@@ -473,3 +473,45 @@ class VehicleGraph:
     def front_roll_stiffness_share(self, hp) -> float:
         kf = self.axle_roll_stiffness_Nm_per_rad(hp, "front")
         return kf / (kf + self.axle_roll_stiffness_Nm_per_rad(hp, "rear"))
+
+
+# -- a problem's whole car ------------------------------------------------------------------------
+
+# the performance of a whole-car evaluation: the on-centre gradients (exact, from the tangent at
+# ay = 0), the front's share of the roll stiffness at design and the grip limit of the curve
+VEHICLE_PERFORMANCE = (
+    "understeer_gradient_deg_per_g", "road_wheel_understeer_gradient_deg_per_g",
+    "steering_sensitivity_g_per_100deg", "roll_gradient_deg_per_g", "front_roll_stiffness_share",
+    "overall_steering_ratio", "grip_limit_mps2",
+)  # fmt: skip
+GRIP_SEARCH_MPS2 = 20.0  # the first curve of an "ay_max = grip" problem runs to 2 g or the limit
+_GRAPHS: dict = {}
+
+
+def graph_for(problem) -> VehicleGraph:
+    """The (cached) whole-car graph of a ``[load_case] type = "vehicle"`` problem."""
+    key = problem.model_key()
+    if key not in _GRAPHS:
+        case = problem.load_case
+        _GRAPHS[key] = VehicleGraph(
+            problem.suspension, problem.tyre, problem.vehicle, case.front, case.rear, case.steering,
+            problem.static_camber_deg, problem.static_toe_deg,
+        )  # fmt: skip
+    return _GRAPHS[key]
+
+
+def vehicle_curve(problem, hp) -> VehicleCurve:
+    """The whole car's curve over the problem's grid for front hardpoints ``hp`` [m]; with
+    ``ay_max_mps2 = "grip"`` the grid ends just below the grip limit found first (the axle case's
+    share of it)."""
+    from suspopt.loadcases.steady_turn import GRIP_SHARE
+
+    graph, case = graph_for(problem), problem.load_case
+    if case.ay_max_mps2 is not None:
+        return graph.solve(hp, case.grid_mps2())
+    probe = graph.solve(hp, np.linspace(0.0, GRIP_SEARCH_MPS2, 21))
+    if not math.isfinite(probe.grip_limit_mps2):
+        return probe  # no equilibrium even at ay = 0, or none lost below 5 g: the caller says so
+    curve = graph.solve(hp, np.linspace(0.0, GRIP_SHARE * probe.grip_limit_mps2, case.ay_points), grip=False)
+    curve.grip_limit_mps2 = probe.grip_limit_mps2
+    return curve

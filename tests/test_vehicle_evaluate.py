@@ -1,0 +1,90 @@
+"""A whole-car problem through `evaluate`: the file's car, its front corner's design factors, its
+curve and on-centre performance; the commands that do not take one yet say so."""
+
+import json
+
+import numpy as np
+import pytest
+
+import suspopt
+from suspopt.cli import main
+from suspopt.model.vehicle import VEHICLE_PERFORMANCE
+
+G = 9.81
+FILE = "problems/thesis_vehicle.toml"
+
+
+@pytest.fixture(scope="module")
+def car():
+    problem = suspopt.load_problem(FILE)
+    return problem, suspopt.evaluate(problem)
+
+
+def test_the_thesis_car_is_evaluated(car):
+    problem, result = car
+    assert result.converged and result.error == ""
+    assert set(result.performance) == set(VEHICLE_PERFORMANCE)
+    assert all(v is not None for v in result.performance.values())
+    curve = result.curve
+    assert curve["converged"].all() and len(curve) == problem.load_case.ay_points
+    # "grip": the grid ends just below the grip limit found
+    assert curve["ay_mps2"].iloc[-1] < result.performance["grip_limit_mps2"]
+    assert curve["ay_mps2"].iloc[-1] == pytest.approx(result.performance["grip_limit_mps2"], rel=1e-4)
+
+
+def test_the_front_corner_is_the_thesis_corner(car):
+    # the same front corner as the thesis' axle problem: the same design factors, to the bit
+    _, result = car
+    axle = suspopt.evaluate(suspopt.load_problem())
+    assert result.design_factors == axle.design_factors
+
+
+def test_static_state_straight_ahead(car):
+    problem, result = car
+    first = result.curve.iloc[0]
+    assert first["ay_mps2"] == 0.0
+    v = problem.vehicle
+    front = v.mass_kg * G * (v.wheelbase_mm - v.cog_behind_front_axle_mm) / v.wheelbase_mm
+    assert first["fl_fz_N"] + first["fr_fz_N"] == pytest.approx(front, rel=1e-9)
+    assert first["fl_fz_N"] == pytest.approx(first["fr_fz_N"], rel=1e-9)  # left and right alike
+    for k in ("rack_force_N", "sw_angle_deg", "roll_deg", "heave_mm", "pitch_deg", "body_slip_deg"):
+        assert abs(first[k]) < 1e-6, k  # the design pose is the static equilibrium ("design" preload)
+
+
+def test_the_file_is_the_car_the_issue_asks_for(car):
+    # roll gradient near the thesis' 4 deg/g, moderate understeer (2-4 deg/g) at 100 km/h
+    problem, result = car
+    assert problem.vehicle.speed_kph == 100.0
+    perf = result.performance
+    assert 3.5 < perf["roll_gradient_deg_per_g"] < 4.5
+    assert 2.0 < perf["understeer_gradient_deg_per_g"] < 4.0
+    # the steering sensitivity at 0 g is the inverse of the steering-wheel angle per g
+    sw = result.curve["sw_angle_deg"].to_numpy()
+    ay = result.curve["ay_mps2"].to_numpy()
+    slope = (sw[1] - sw[0]) / (ay[1] - ay[0]) * G  # deg per g over the first interval
+    assert perf["steering_sensitivity_g_per_100deg"] == pytest.approx(100.0 / slope, rel=0.02)
+
+
+def test_the_rack_force_centres_and_grows(car):
+    _, result = car
+    force = result.curve["rack_force_N"].to_numpy()
+    assert (force[1:] > 0).all() and np.all(np.diff(force[:5]) > 0)
+    assert result.centring is True
+
+
+def test_evaluate_command_on_a_whole_car(capsys):
+    assert main(["evaluate", FILE, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["converged"] and set(out["performance"]) == set(VEHICLE_PERFORMANCE)
+    assert main(["evaluate", FILE]) == 0
+    text = capsys.readouterr().out
+    assert "understeer_gradient_deg_per_g" in text and "deg/g" in text
+    assert main(["evaluate", FILE, "--plot", "/tmp/never"]) == 2
+    assert "the whole car's figures are not drawn yet" in capsys.readouterr().err
+
+
+def test_commands_that_take_an_axle_only_say_so(tmp_path, capsys):
+    args = ["sweep", FILE, "--design", "lhs", "--samples", "4", "--out", str(tmp_path / "s"), "--quiet"]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert 'A whole-car problem is evaluated by `suspopt evaluate`' in err and "Traceback" not in err
