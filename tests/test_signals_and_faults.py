@@ -253,8 +253,10 @@ def test_analyze_says_each_step_on_a_terminal(tmp_path):
     assert _on_a_terminal(sweep, 100)[0] == 0
     code, shown = _on_a_terminal(["analyze", str(tmp_path / "s"), "--degree", "2"], 100)
     assert code == 0, shown
-    for step in ("analyze: reading 1 sweep table ... done in", "analyze: the statistics of 64 configurations",
-                 "analyze: writing the report ... done in"):  # fmt: skip
+    for step in ("analyze: reading 1 sweep table ... done in", "analyze: correlations of 6 design factors",
+                 "analyze: the thesis' models, degree 2, backward elimination (5/5: drop_rate_N_per_deg)",
+                 "analyze: the recommended models",
+                 "analyze: the figures and the report ... done in"):  # fmt: skip
         assert step in shown, repr(shown)
     code, shown = _on_a_terminal(["analyze", str(tmp_path / "s"), "--degree", "2", "--quiet"], 100)
     assert code == 0 and "analyze:" not in shown, repr(shown)

@@ -124,8 +124,7 @@ def analyze_dir(results, out: Path | None, responses=None, factors=None, degree=
                            rates)  # fmt: skip
     (table,), (df,) = tables, frames
     problem = load_problem(results / PROBLEM_FILE) if with_model else None
-    model = " and the model's sensitivities" if with_model else ""
-    step(f"the statistics of {len(df)} configurations{model}")
+    step.done()  # analyze() names its own steps
     try:
         analysis = analyze(df, responses=responses, factors=factors, degree=degree, problem=problem,
                            with_model=with_model, rates=rates, progress=step)  # fmt: skip
