@@ -24,6 +24,14 @@ def _report(a, tmp_path, **kw) -> str:
     return (tmp_path / "report.md").read_text()
 
 
+@pytest.fixture(scope="module")
+def plain(tmp_path_factory):
+    """A clean degree-2 analysis of the synthetic table and its report, shared by the tests that
+    only read it (drawing a report's figures takes seconds)."""
+    a = analyze(synthetic_table(), degree=2)
+    return a, _report(a, tmp_path_factory.mktemp("plain"))
+
+
 # ----------------------------------------------------------------------------------------------
 # one form of each rate
 
@@ -44,6 +52,7 @@ def test_each_rate_is_studied_in_one_form_by_default():
         analyze(synthetic_table(), degree=1, rates="per_g")
 
 
+@pytest.mark.slow
 def test_rates_option_on_the_command_line(tmp_path):
     sweep_dir = tmp_path / "sw"
     sweep_dir.mkdir()
@@ -83,10 +92,10 @@ def test_warnings_are_caught_and_counted_not_shown(tmp_path, monkeypatch):
     assert "rank-deficient" in section and "aliased" in section  # with what it means
 
 
-def test_a_clean_analysis_has_no_warnings_section(tmp_path):
-    a = analyze(synthetic_table(), degree=1)
+def test_a_clean_analysis_has_no_warnings_section(plain):
+    a, md = plain
     assert a.warnings == []
-    assert "## Warnings" not in _report(a, tmp_path)
+    assert "## Warnings" not in md
 
 
 def test_progress_names_each_step_in_order():
@@ -98,6 +107,7 @@ def test_progress_names_each_step_in_order():
     assert [s.split("(")[1].split(":")[0] for s in fits] == [f"{i}/{len(a.responses)}" for i in range(1, 6)]
 
 
+@pytest.mark.slow
 def test_the_command_line_prints_nothing_raw(tmp_path, capsys, monkeypatch):
     sweep_dir = tmp_path / "sw"
     sweep_dir.mkdir()
@@ -138,8 +148,8 @@ def test_the_head_says_what_was_analysed(tmp_path):
         assert text in head, text
 
 
-def test_findings_are_numbered_sentences_with_numbers(tmp_path):
-    md = _report(analyze(synthetic_table(), degree=1), tmp_path)
+def test_findings_are_numbered_sentences_with_numbers(plain):
+    a, md = plain
     block = md[md.index("## Findings") :].split("\n## ")[0]
     findings = re.findall(r"(?m)^(\d+)\. (.+)$", block)
     assert 3 <= len(findings) <= FINDINGS
@@ -147,14 +157,13 @@ def test_findings_are_numbered_sentences_with_numbers(tmp_path):
     for _, sentence in findings:
         assert sentence.endswith(".") and re.search(r"\d", sentence), sentence
     # the first finding is the strongest correlate, with its r, as the correlation table has it
-    a = analyze(synthetic_table(), degree=1)
     col = a.pearson.loc[a.factors, a.responses[0]]
     top = col.abs().idxmax()
     assert f"{top} correlates most with {a.responses[0]} (r = {col[top]:+.3f})" in findings[0][1]
 
 
-def test_every_table_and_figure_has_a_numbered_caption_under_it(tmp_path):
-    md = _report(analyze(synthetic_table(), degree=2), tmp_path)
+def test_every_table_and_figure_has_a_numbered_caption_under_it(plain):
+    _, md = plain
     lines = md.splitlines()
     tables = figures = 0
     for i, line in enumerate(lines):

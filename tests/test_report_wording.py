@@ -254,6 +254,7 @@ def test_the_thesis_design_is_recognised_from_the_table():
     assert thesis_design_range(doubled) is None
 
 
+@pytest.mark.slow  # runs the model
 def test_thesis512_is_compared_with_table_5_4(problem, tmp_path):
     from suspopt.studies.sweep.run import sweep
 
@@ -271,6 +272,7 @@ def test_thesis512_is_compared_with_table_5_4(problem, tmp_path):
     assert "Sobol indices: sobol_samples = 0." in md
 
 
+@pytest.mark.slow  # runs the model
 def test_other_designs_are_not_compared_with_table_5_4(problem, tmp_path):
     from suspopt.studies.sweep.run import sweep
 

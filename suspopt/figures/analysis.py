@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from suspopt.figures.curves import new_figure, save
+from suspopt.figures.curves import new_figure, save, save_atomic
 
 
 def pearson_matrix(pearson: pd.DataFrame, path: Path) -> Path:
@@ -116,7 +116,9 @@ def partial_dependence(
     for ax in axes.ravel()[len(factors):]:
         ax.set_visible(False)
     fig.suptitle(f"Partial dependence of {response} on each design factor (recommended model)", fontsize=9)
-    return save(fig, path, tight=True)
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.24 / rows, top=1 - 0.12 / rows, wspace=0.08,
+                        hspace=0.45)  # fixed margins: a tight layout would draw it twice  # fmt: skip
+    return save_atomic(fig, path)
 
 
 def local_sensitivity(local: pd.DataFrame, rows, path: Path) -> Path:
