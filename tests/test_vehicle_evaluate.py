@@ -88,3 +88,17 @@ def test_commands_that_take_an_axle_only_say_so(tmp_path, capsys):
     assert main(args) == 2
     err = capsys.readouterr().err
     assert 'A whole-car problem is evaluated by `suspopt evaluate`' in err and "Traceback" not in err
+
+
+def test_the_readme_numbers_of_the_thesis_car(car):
+    # README "The whole car": each number to 0.6 units of its last printed digit
+    _, result = car
+    perf = result.performance
+    for key, printed in (
+        ("understeer_gradient_deg_per_g", "2.53"), ("road_wheel_understeer_gradient_deg_per_g", "2.44"),
+        ("steering_sensitivity_g_per_100deg", "1.34"), ("roll_gradient_deg_per_g", "4.02"),
+        ("front_roll_stiffness_share", "0.647"), ("overall_steering_ratio", "16.9"),
+        ("grip_limit_mps2", "8.517"),
+    ):  # fmt: skip
+        digits = len(printed.split(".")[1])
+        assert perf[key] == pytest.approx(float(printed), abs=0.6 * 10.0**-digits), key
