@@ -44,7 +44,12 @@ def test_thesis_vehicle_reads_into_the_whole_car(car_problem):
     rear = case.rear
     assert rear.suspension == "double_wishbone" and rear.loaded_radius_mm == 289.0
     assert rear.setup == AxleSetup(spring_rate_N_per_mm=67.0, anti_roll_bar_Nm_per_deg=100.0)
-    assert rear.tyre == p.tyre  # the same Pacejka '87 tyre front and rear
+    # the thesis' Pacejka '87 tyre at the rear too, its cornering-stiffness factor a3 raised
+    # from 1078 to 1650 (the file says why)
+    assert rear.tyre.lateral.shape_factor == p.tyre.lateral.shape_factor
+    front_a, rear_a = list(p.tyre.lateral.coefficients), list(rear.tyre.lateral.coefficients)
+    assert (front_a[2], rear_a[2]) == (1078.0, 1650.0)
+    assert front_a[:2] + front_a[3:] == rear_a[:2] + rear_a[3:] and rear.tyre.aligning == p.tyre.aligning
     # the Lotus corner moved by (+4328.1, -32, +49.1) mm
     lotus = load_problem(ROOT / "problems" / "lotus_double_wishbone.toml").hardpoints_mm
     assert [name for name, _ in rear.hardpoints_mm] == list(lotus)
@@ -83,7 +88,7 @@ def test_grip_is_resolved_later_and_the_axle_graph_is_refused(car_problem):
         lambda: case.slip_solver(None),
         lambda: case.point_expression(None, None, 0.0, 0.0),
     ):
-        with pytest.raises(ProblemError, match="evaluated by the vehicle graph, not by the axle graph"):
+        with pytest.raises(ProblemError, match="belongs to the front axle's load case. A whole-car problem"):
             call()
 
 
