@@ -94,6 +94,11 @@ class VehicleCurve:
     grip_limit_mps2: float = math.nan
     performance: dict = field(default_factory=dict)
     states: list = field(default_factory=list, repr=False)  # the unknown vectors (None where failed)
+    # SPP name -> why it is None (a window beyond the curve, a maximum not located)
+    failures: dict = field(default_factory=dict)
+    # where the maximum rack force lies: "stationary" (dF/day = 0 between grid points) or "end"
+    # (the force still rises at the curve's last converged ay); "" where it was not located
+    maximum_at: str = ""
 
 
 class VehicleGraph:
@@ -382,13 +387,14 @@ class VehicleGraph:
             z, out, res, ok = self._newton(z_prev, ay, hp)
         return z, out, res, ok
 
-    def solve(self, hp, ay_grid, grip: bool = True) -> VehicleCurve:
+    def solve(self, hp, ay_grid, grip: bool = True, windows: dict | None = None) -> VehicleCurve:
         """The curve over ``ay_grid`` (ascending from 0) for front hardpoints ``hp`` [m].
 
         ay = 0 from the design; each next point from the last converged one. A point that fails
         is NaN with ``converged`` False, and the points after it are not tried. With ``grip``
         the grip limit is bisected between the last converged ay and the first failed one
-        (above the grid if none failed, up to GRIP_MAX_MPS2).
+        (above the grid if none failed, up to GRIP_MAX_MPS2). With ``windows`` (``{"on_centre_rate":
+        (a0, a1), "drop_rate": (a0, a1)}`` [m/s²]) the performance gains the SPPs of :meth:`spp`.
         """
         hp = np.asarray(hp, dtype=float).ravel()
         ay_grid = np.asarray(ay_grid, dtype=float)
@@ -413,6 +419,8 @@ class VehicleGraph:
                              states=states)  # fmt: skip
         if converged[0] and ay_grid[0] == 0.0:
             curve.performance = self.performance(hp, states[0])
+            if windows is not None:
+                self.spp(hp, curve, windows)
         if grip and z_prev is not None:
             curve.grip_limit_mps2 = self._grip_limit(hp, z_prev, ay_prev, first_fail, ay_grid)
         return curve
@@ -453,6 +461,101 @@ class VehicleGraph:
             "front_roll_stiffness_share": self.front_roll_stiffness_share(hp),
         }
 
+    # -- the thesis' SPPs of the rack-force curve ---------------------------------------------
+
+    def _rack_slope(self, z, ay, hp) -> float:
+        """dF_rack/day at a solution, from the tangent [N per m/s²]."""
+        _, dout = self.tangent(z, ay, hp)
+        return float(m.to_numpy(dout).ravel()[OUT.index("rack_force_N")])
+
+    def _solve_near(self, hp, curve, ay):
+        """The solution at ay, continued from the curve's nearest converged state at or below it
+        (continuing down from near the grip limit would start where dz/day diverges)."""
+        done = np.nonzero(curve.converged & (curve.ay_mps2 <= ay))[0]
+        i = done[-1]
+        if curve.ay_mps2[i] == ay:
+            return curve.states[i], np.array([curve.columns[k][i] for k in OUT]), True
+        z, out, _, ok = self._step(curve.states[i], curve.ay_mps2[i], ay, hp)
+        return z, out, ok
+
+    def spp(self, hp, curve: VehicleCurve, windows: dict) -> None:
+        """Add the thesis' SPPs of the rack-force curve to ``curve.performance`` (in place).
+
+        The same names and definitions as the axle's (:mod:`suspopt.model.performance`), with the
+        front axle's mean slip angle (fl, fr) as the slip: the maximum where dF/day = 0 (the exact
+        tangent), by Illinois regula falsi in the grid interval that brackets it, each trial
+        continued from the bracket end nearest to it, or at the curve's last converged ay if the
+        force still rises there; the window rates from solutions at the window ends. An SPP that
+        cannot be had (a window beyond the last converged ay) is None, its reason in
+        ``curve.failures``.
+        """
+        from suspopt.model.performance import MAX_REFINE, REL_TOL_AY, window_rates
+
+        perf, failures = curve.performance, curve.failures
+        last = curve.ay_mps2[np.nonzero(curve.converged)[0][-1]]
+        for name, (a0, a1) in windows.items():
+            keys = (f"{name}_N_per_deg", f"{name}_N_per_mps2")
+            ends = [self._solve_near(hp, curve, a) for a in (a0, a1)] if a1 <= last else None
+            if ends is None or not (ends[0][2] and ends[1][2]):
+                why = (f"its window [{a0:g}, {a1:g}] m/s² reaches beyond the curve's last converged "
+                       f"ay = {last:.6g} m/s²" if ends is None else
+                       f"no equilibrium at an end of its window [{a0:g}, {a1:g}] m/s²")  # fmt: skip
+                perf.update(dict.fromkeys(keys, None))
+                failures.update(dict.fromkeys(keys, why))
+                continue
+            (_, lo, _), (_, hi, _) = ends
+            rates = window_rates(lo[OUT.index("rack_force_N")], hi[OUT.index("rack_force_N")],
+                                 _front_slip(lo), _front_slip(hi), (a0, a1))  # fmt: skip
+            perf.update({f"{name}_{unit}": float(v) for unit, v in rates.items()})
+        keys = ("max_rack_force_N", "slip_at_max_deg", "ay_at_max_mps2")
+        found = self._maximum(hp, curve, MAX_REFINE, REL_TOL_AY)
+        if isinstance(found, str):
+            perf.update(dict.fromkeys(keys, None))
+            failures.update(dict.fromkeys(keys, found))
+            return
+        ay, out, curve.maximum_at = found
+        perf.update(zip(keys, (float(out[OUT.index("rack_force_N")]), _front_slip(out), float(ay)),
+                        strict=True))  # fmt: skip
+
+    def _maximum(self, hp, curve, max_refine, rel_tol):
+        """(ay*, outputs at ay*, "stationary" | "end") of the largest rack force, or why not."""
+        ok = curve.converged
+        force = np.where(ok, curve.columns["rack_force_N"], -np.inf)
+        k, last = int(np.argmax(force)), int(np.nonzero(ok)[0][-1])
+        ay = curve.ay_mps2
+        slope = self._rack_slope(curve.states[k], ay[k], hp)
+        here = (ay[k], np.array([curve.columns[c][k] for c in OUT]))
+        if slope == 0.0:
+            return (*here, "stationary")
+        if slope > 0 and k == last:
+            return (*here, "end")  # the force still rises at the curve's end
+        j = k + 1 if slope > 0 else k - 1
+        if j < 0:
+            return "the rack force falls from straight ahead: no maximum above ay = 0"
+        d_j = self._rack_slope(curve.states[j], ay[j], hp)
+        i, (d_lo, d_hi) = min(j, k), ((d_j, slope) if j < k else (slope, d_j))
+        lo, hi, z_lo = ay[i], ay[max(j, k)], curve.states[i]
+        if not (d_lo > 0 > d_hi):
+            return (f"the maximum of the rack force could not be located: dF/day does not change sign "
+                    f"in [{lo:.6g}, {hi:.6g}] m/s²")  # fmt: skip
+        side, prev = 0, math.inf
+        for _ in range(max_refine):  # Illinois regula falsi on dF/day = 0
+            mid = hi - d_hi * (hi - lo) / (d_hi - d_lo)
+            z, out, _, fine = self._step(z_lo, lo, mid, hp)  # from below, as the curve
+            if not fine:
+                return f"the maximum of the rack force could not be located: no equilibrium at {mid:.6g} m/s²"
+            d = self._rack_slope(z, mid, hp)
+            if d == 0.0 or abs(mid - prev) <= rel_tol * mid:
+                return mid, out, "stationary"
+            if d > 0:
+                lo, z_lo, d_lo, d_hi = mid, z, d, d_hi / 2 if side == -1 else d_hi
+                side = -1
+            else:
+                hi, d_hi, d_lo = mid, d, d_lo / 2 if side == 1 else d_lo
+                side = 1
+            prev = mid
+        return f"the maximum of the rack force could not be located in {max_refine} steps"
+
     def axle_roll_stiffness_Nm_per_rad(self, hp, name) -> float:
         """Springs and bar of one axle at design, at the wheels: (k MR² / 2 + k_bar) track² [N m/rad].
 
@@ -475,14 +578,22 @@ class VehicleGraph:
         return kf / (kf + self.axle_roll_stiffness_Nm_per_rad(hp, "rear"))
 
 
+def _front_slip(out) -> float:
+    """The front axle's mean slip angle of an OUT row [deg]."""
+    return float(out[OUT.index("fl_slip_deg")] + out[OUT.index("fr_slip_deg")]) / 2
+
+
 # -- a problem's whole car ------------------------------------------------------------------------
 
 # the performance of a whole-car evaluation: the on-centre gradients (exact, from the tangent at
-# ay = 0), the front's share of the roll stiffness at design and the grip limit of the curve
+# ay = 0), the front's share of the roll stiffness at design, the grip limit of the curve and the
+# thesis' SPPs of its rack-force curve (the axle's names, slip = the front axle's mean slip angle)
 VEHICLE_PERFORMANCE = (
     "understeer_gradient_deg_per_g", "road_wheel_understeer_gradient_deg_per_g",
     "steering_sensitivity_g_per_100deg", "roll_gradient_deg_per_g", "front_roll_stiffness_share",
     "overall_steering_ratio", "grip_limit_mps2",
+    "max_rack_force_N", "slip_at_max_deg", "ay_at_max_mps2", "on_centre_rate_N_per_deg",
+    "on_centre_rate_N_per_mps2", "drop_rate_N_per_deg", "drop_rate_N_per_mps2",
 )  # fmt: skip
 GRIP_SEARCH_MPS2 = 20.0  # the first curve of an "ay_max = grip" problem runs to 2 g or the limit
 _GRAPHS: dict = {}
@@ -507,11 +618,14 @@ def vehicle_curve(problem, hp) -> VehicleCurve:
     from suspopt.loadcases.steady_turn import GRIP_SHARE
 
     graph, case = graph_for(problem), problem.load_case
+    win = problem.performance
+    windows = {"on_centre_rate": win.on_centre_window_mps2, "drop_rate": win.drop_window_mps2}
     if case.ay_max_mps2 is not None:
-        return graph.solve(hp, case.grid_mps2())
+        return graph.solve(hp, case.grid_mps2(), windows=windows)
     probe = graph.solve(hp, np.linspace(0.0, GRIP_SEARCH_MPS2, 21))
     if not math.isfinite(probe.grip_limit_mps2):
         return probe  # no equilibrium even at ay = 0, or none lost below 5 g: the caller says so
-    curve = graph.solve(hp, np.linspace(0.0, GRIP_SHARE * probe.grip_limit_mps2, case.ay_points), grip=False)
+    grid = np.linspace(0.0, GRIP_SHARE * probe.grip_limit_mps2, case.ay_points)
+    curve = graph.solve(hp, grid, grip=False, windows=windows)
     curve.grip_limit_mps2 = probe.grip_limit_mps2
     return curve
