@@ -79,8 +79,6 @@ def test_evaluate_command_on_a_whole_car(capsys):
     assert main(["evaluate", FILE]) == 0
     text = capsys.readouterr().out
     assert "understeer_gradient_deg_per_g" in text and "deg/g" in text
-    assert main(["evaluate", FILE, "--plot", "/tmp/never"]) == 2
-    assert "the whole car's figures are not drawn yet" in capsys.readouterr().err
 
 
 def test_commands_that_take_an_axle_only_say_so(tmp_path, capsys):

@@ -8,7 +8,6 @@ import logging
 from suspopt.cli.common import add_convention_arg, add_problem_args, offset_problem, output_dir, parse_offsets
 from suspopt.core.units import unit_of
 from suspopt.core.validate import printable
-from suspopt.errors import ProblemError
 
 log = logging.getLogger("suspopt")
 
@@ -38,12 +37,19 @@ def run(args) -> int:
     problem = load_problem(args.problem)
     offsets = parse_offsets(args.offset, problem)
     offset_problem(problem, args.offset)  # the moved points within the problem's bounds
-    if args.plot and problem.load_case.kind == "vehicle":
-        raise ProblemError("--plot: the whole car's figures are not drawn yet; use --json for its curve")
     if args.plot:
         output_dir(args.plot, "--plot")
     result = evaluate(problem, offsets, convention=args.convention)
-    if args.plot:
+    if args.plot and problem.load_case.kind == "vehicle":
+        from suspopt.figures.vehicle import vehicle_figures
+
+        perf = result.performance
+        peak = (perf["ay_at_max_mps2"], perf["max_rack_force_N"])
+        paths = vehicle_figures(
+            result.curve, args.plot, maximum=None if None in peak else peak, title=problem.name
+        )
+        (log.info if args.json else print)("wrote " + ", ".join(map(str, paths)))
+    elif args.plot:
         from suspopt.figures.curves import rack_force_curves
 
         perf = result.performance

@@ -159,8 +159,16 @@ def _evaluate_vehicle(problem, config, offsets: dict, convention: str) -> Result
         offsets=offsets,
         convention=convention,
         centring=None if not converged else bool((table["rack_force_N"].iloc[1:] > 0).all()),
-        notes=factor_notes(problem.suspension),
+        notes=factor_notes(problem.suspension) + _spp_notes(curve),
     )
+
+
+def _spp_notes(curve) -> list[str]:
+    """Why a whole car's SPP is missing, and where its maximum rack force lies if at the curve's end."""
+    notes = [f"{k} failed: {why}" for k, why in curve.failures.items()]
+    if curve.maximum_at == "end":
+        notes.append("the maximum rack force is at the curve's last ay: the force still rises there")
+    return notes
 
 
 def dense_curve(problem, offsets: dict | None = None, points: int = 121) -> pd.DataFrame:
