@@ -96,7 +96,8 @@ def test_the_readme_numbers_of_the_thesis_car(car):
         ("understeer_gradient_deg_per_g", "2.53"), ("road_wheel_understeer_gradient_deg_per_g", "2.44"),
         ("steering_sensitivity_g_per_100deg", "1.34"), ("roll_gradient_deg_per_g", "4.02"),
         ("front_roll_stiffness_share", "0.647"), ("overall_steering_ratio", "16.9"),
-        ("grip_limit_mps2", "8.517"),
+        ("grip_limit_mps2", "8.517"), ("max_rack_force_N", "1824.6"), ("ay_at_max_mps2", "6.812"),
+        ("slip_at_max_deg", "4.657"), ("on_centre_rate_N_per_deg", "717.2"),
     ):  # fmt: skip
         digits = len(printed.split(".")[1])
         assert perf[key] == pytest.approx(float(printed), abs=0.6 * 10.0**-digits), key
