@@ -101,3 +101,18 @@ def test_the_readme_numbers_of_the_thesis_car(car):
     ):  # fmt: skip
         digits = len(printed.split(".")[1])
         assert perf[key] == pytest.approx(float(printed), abs=0.6 * 10.0**-digits), key
+
+
+def test_kinematics_of_the_front_corner(tmp_path):
+    # the whole car's front corner is the thesis' corner: the same sweeps, to the bit; with the car's
+    # wheelbase the rack sweep adds the Ackermann and turning-radius columns
+    import pandas as pd
+
+    car, axle = tmp_path / "car", tmp_path / "axle"
+    for problem, out in ((FILE, car), ("problems/thesis_mcpherson.toml", axle)):
+        assert main(["kinematics", problem, "--out", str(out), "--steer", "10", "--roll", "2"]) == 0
+    for table in ("kinematics.csv", "roll.csv"):
+        assert (car / table).read_bytes() == (axle / table).read_bytes(), table
+    steer_car, steer_axle = pd.read_csv(car / "steering.csv"), pd.read_csv(axle / "steering.csv")
+    assert steer_car[steer_axle.columns].equals(steer_axle)
+    assert {"ackermann_pct", "turning_radius_mm"} <= set(steer_car.columns)

@@ -60,7 +60,7 @@ from suspopt.core.geometry import STEERING_AXIS_FACTORS, design_factors
 from suspopt.core.interrupts import check_interrupt
 from suspopt.corners.base import STATE_SIZE, ground_normal, material_velocity, state_pose, state_strut_length
 from suspopt.corners.hardpoints import flat_m
-from suspopt.model.axle import ACCEPT_M, MAX_ITER, TOL_M
+from suspopt.model.axle import ACCEPT_M, MAX_ITER, TOL_M, AxleGraph
 from suspopt.model.engine import engine_for
 
 DEFAULT_REACH_MM = 100.0  # the thesis' Figures 3.3 and 3.5 span +-100 mm of wheel travel
@@ -246,9 +246,23 @@ def _mirror(v):
 # -- the sweeps --------------------------------------------------------------------------------
 
 
+def _corner_graph(problem):
+    """The graph of the problem's (front) corner: the axle engine's, or for a whole-car problem an
+    AxleGraph of its own (the kinematics read the corner functions only, no load case)."""
+    if problem.load_case.kind == "axle":
+        return engine_for(problem).graph
+    key = problem.model_key()
+    if key not in _CORNER_GRAPHS:
+        _CORNER_GRAPHS[key] = AxleGraph(problem)
+    return _CORNER_GRAPHS[key]
+
+
+_CORNER_GRAPHS: dict = {}
+
+
 def _setup(problem, offsets):
     config = problem.with_offsets(offsets)
-    graph = engine_for(problem).graph
+    graph = _corner_graph(problem)
     hp = flat_m(config.hardpoints_mm)
     sv = solvers_for(graph)
     y0 = m.to_numpy(sv.design_guess(hp)).ravel()
