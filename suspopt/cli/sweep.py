@@ -57,9 +57,10 @@ def add_parser(subparsers):
     p.add_argument("--format", choices=["parquet", "csv"], default="parquet", help="format of the table")
     p.add_argument("--out", default=None, metavar="DIR", help="output directory (default: results/DESIGN)")
     p.add_argument("--resume", action="store_true", help="keep finished chunks in DIR, compute the rest")
-    # the default is suspopt.studies.sweep.run.CHUNK_SIZE
+    # the default is suspopt.studies.sweep.run.CHUNK_SIZE (VEHICLE_CHUNK_SIZE for a whole car)
     p.add_argument(
-        "--chunk-size", type=int, default=256, help="configurations per chunk, the unit of --resume"
+        "--chunk-size", type=int, default=None,
+        help="configurations per chunk, the unit of --resume (default 256; 16 for a whole car)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.add_argument("--analyze", action="store_true", help="then run suspopt analyze on DIR")

@@ -126,18 +126,23 @@ def evaluate(problem, offsets: dict | None = None, convention: str = "iso") -> R
     )
 
 
-def _evaluate_vehicle(problem, config, offsets: dict, convention: str) -> Result:
-    """:func:`evaluate` of a whole-car problem: the front corner's design factors and the whole
-    car's curve and on-centre performance (:mod:`suspopt.model.vehicle`)."""
-    from suspopt.core import maths as m
-    from suspopt.model.axle import AxleGraph, design_factor_expressions
+@dataclass
+class VehicleOutcome:
+    """A whole car's curve (a table per ay) and what it gives: performance (None where failed),
+    ``converged``, ``error`` and ``centring``, as :func:`evaluate` and the sweep report them."""
+
+    curve: pd.DataFrame
+    performance: dict
+    converged: bool
+    error: str
+    centring: bool | None
+
+
+def vehicle_outcome(problem, hp) -> VehicleOutcome:
+    """The whole car's curve and performance for front hardpoints ``hp`` [m]
+    (:mod:`suspopt.model.vehicle`)."""
     from suspopt.model.vehicle import VEHICLE_PERFORMANCE, vehicle_curve
 
-    hp = flat_m(config.hardpoints_mm)
-    front = AxleGraph(problem)  # the front corner's geometry only: its design factors
-    factors = m.to_numpy(
-        m.Function("factors", [front.hp], [design_factor_expressions(front, convention)])(hp)
-    ).ravel()
     curve = vehicle_curve(problem, hp)
     table = pd.DataFrame({"ay_mps2": curve.ay_mps2, **curve.columns})
     table["converged"] = curve.converged
@@ -150,15 +155,36 @@ def _evaluate_vehicle(problem, config, offsets: dict, convention: str) -> Result
         error = f"no equilibrium of the whole car at ay = {bad:.6g} m/s² (beyond its grip limit?)"
     else:
         error = ""
-    return Result(
-        design_factors={k: finite_or_none(v) for k, v in zip(DESIGN_FACTORS, factors, strict=True)},
-        performance={k: finite_or_none(perf.get(k)) if converged else None for k in VEHICLE_PERFORMANCE},
+    return VehicleOutcome(
         curve=table,
+        performance={k: finite_or_none(perf.get(k)) if converged else None for k in VEHICLE_PERFORMANCE},
         converged=converged,
         error=error,
+        centring=None if not converged else bool((table["rack_force_N"].iloc[1:] > 0).all()),
+    )
+
+
+def _evaluate_vehicle(problem, config, offsets: dict, convention: str) -> Result:
+    """:func:`evaluate` of a whole-car problem: the front corner's design factors and the whole
+    car's curve and on-centre performance (:func:`vehicle_outcome`)."""
+    from suspopt.core import maths as m
+    from suspopt.model.axle import AxleGraph, design_factor_expressions
+
+    hp = flat_m(config.hardpoints_mm)
+    front = AxleGraph(problem)  # the front corner's geometry only: its design factors
+    factors = m.to_numpy(
+        m.Function("factors", [front.hp], [design_factor_expressions(front, convention)])(hp)
+    ).ravel()
+    out = vehicle_outcome(problem, hp)
+    return Result(
+        design_factors={k: finite_or_none(v) for k, v in zip(DESIGN_FACTORS, factors, strict=True)},
+        performance=out.performance,
+        curve=out.curve,
+        converged=out.converged,
+        error=out.error,
         offsets=offsets,
         convention=convention,
-        centring=None if not converged else bool((table["rack_force_N"].iloc[1:] > 0).all()),
+        centring=out.centring,
         notes=factor_notes(problem.suspension),
     )
 

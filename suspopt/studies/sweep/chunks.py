@@ -14,8 +14,22 @@ import pandas as pd
 from suspopt.core.geometry import DESIGN_FACTORS
 from suspopt.corners.hardpoints import flat_m, offset_column
 from suspopt.model.performance import CURVE_COLUMNS, NOT_CENTRING, PERFORMANCE, forward_values
+from suspopt.model.vehicle_batch import curve_names, evaluate_vehicle_batch, vehicle_performance_names
 
 CURVE_KEEP = ("ay_mps2", "slip_deg", "rack_force_N", "travel_inner_mm", "travel_outer_mm")
+
+
+def is_vehicle(problem) -> bool:
+    """Whether ``problem`` is a whole-car one (``[load_case] type = "vehicle"``)."""
+    return problem.load_case.kind == "vehicle"
+
+
+def layout(problem) -> tuple[tuple, tuple, int]:
+    """A chunk's performance columns, curve columns and curve points per configuration: the
+    axle's, or the whole car's (its performance and every output of its graph)."""
+    if is_vehicle(problem):
+        return vehicle_performance_names(), curve_names(), problem.load_case.ay_points
+    return PERFORMANCE, CURVE_KEEP, len(problem.ay_grid_mps2)
 
 
 def hardpoint_rows(problem, offsets: pd.DataFrame) -> np.ndarray:
@@ -63,4 +77,25 @@ def evaluate_chunk(engine, problem, offsets: pd.DataFrame, convention: str):
     for name in CURVE_KEEP:
         curves[name] = batch.curves[:, :, CURVE_COLUMNS.index(name)].ravel()
     curves["converged"] = (batch.point_ok & batch.converged[:, None]).ravel()
+    return rows, curves
+
+
+def evaluate_vehicle_chunk(factors, problem, offsets: pd.DataFrame, convention: str):
+    """:func:`evaluate_chunk` of a whole-car problem: the front corner's design factors (``factors``
+    a :class:`~suspopt.model.vehicle_batch.FrontFactors`), the car's performance and its curves
+    with every output of the whole-car graph."""
+    batch = evaluate_vehicle_batch(factors, problem, hardpoint_rows(problem, offsets), convention)
+    rows = offsets.copy()
+    for j, name in enumerate(DESIGN_FACTORS):
+        rows[name] = batch.factors[:, j]
+    for j, name in enumerate(vehicle_performance_names()):
+        rows[name] = pd.array(batch.performance[:, j], dtype="Float64")
+    rows["centring"] = pd.array(batch.centring, dtype="boolean")
+    rows["converged"] = batch.converged
+    rows["error"] = batch.errors
+    n, k, _ = batch.curves.shape
+    curves = pd.DataFrame({"config_id": np.repeat(offsets.index.to_numpy(), k)})
+    for j, name in enumerate(curve_names()):
+        curves[name] = batch.curves[:, :, j].ravel()
+    curves["converged"] = batch.point_ok.ravel()
     return rows, curves

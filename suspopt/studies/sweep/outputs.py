@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from suspopt.figures.curves import SWEEP_FIGURE_FILES
 from suspopt.io.files import tmp_path_for, write_csv_atomic, write_parquet_atomic, write_text_atomic
 from suspopt.studies.sweep.chunks import centring_counts
 from suspopt.studies.sweep.store import META_KEY, recorded_files
@@ -149,17 +150,27 @@ def figure_job(out: Path, result: pd.DataFrame, n_chunks: int | None = None) -> 
     failed = len(result) - len(ok)
     if failed:
         notes.append(f"{failed} of {len(result)} failed, left out")
-    wide = {  # one row per configuration, one column per ay point
-        x: curves.pivot(index="config_id", columns="ay_mps2", values=x).to_numpy()
-        for x in ("ay_mps2", "slip_deg", "rack_force_N")
+    whole_car = "slip_deg" not in curves  # a whole-car sweep: no common slip angle of the axle
+    # one row per configuration, one column per point of its curve (a whole car's ay differ)
+    curves = curves.assign(point=curves.groupby("config_id").cumcount())
+    wide = {
+        x: curves.pivot(index="config_id", columns="point", values=x).to_numpy()
+        for x in ("ay_mps2", "rack_force_N", *(() if whole_car else ("slip_deg",)))
     }
     rows = result[result["converged"]]
-    return {
-        "out_dir": str(out), "ay": wide["ay_mps2"], "slip": wide["slip_deg"],
+    job = {
+        "out_dir": str(out), "ay": wide["ay_mps2"], "slip": wide.get("slip_deg"),
         "force": wide["rack_force_N"], "castor_deg": rows["castor_deg"].to_numpy(float),
-        "max_rack_force_n": rows["max_rack_force_N"].to_numpy(float),
+        "max_rack_force_n": rows["max_rack_force_N"].to_numpy(float) if "max_rack_force_N" in rows else None,
         "note": f" ({'; '.join(notes)})" if notes else "",
     }  # fmt: skip
+    if whole_car:
+        job["parts"] = [0] if job["max_rack_force_n"] is None else [0, 2]
+        skipped = [SWEEP_FIGURE_FILES[k] for k in range(len(SWEEP_FIGURE_FILES)) if k not in job["parts"]]
+        log.info("a whole-car sweep: %s not drawn (%s)", ", ".join(skipped),
+                 "the axle's common slip angle and the maximum rack force are axle results"
+                 if len(skipped) > 1 else "the axle's common slip angle is an axle result")  # fmt: skip
+    return job
 
 
 def draw_figures(out: Path, result: pd.DataFrame, figures=None, interrupts=None, n_chunks=None):

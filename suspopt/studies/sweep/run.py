@@ -64,6 +64,7 @@ from suspopt.corners.hardpoints import check_offsets_fit, default_factors
 from suspopt.errors import ProblemError, SweepInterrupted, check_int
 from suspopt.io.files import output_dir
 from suspopt.studies.designs import factor_names, make_design
+from suspopt.studies.sweep.chunks import is_vehicle
 from suspopt.studies.sweep.local import run_local
 from suspopt.studies.sweep.outputs import finish
 from suspopt.studies.sweep.store import DESIGN_SETTINGS, ChunkStore, plan_hash, prepare_dir, sweep_plan
@@ -71,6 +72,9 @@ from suspopt.studies.sweep.store import DESIGN_SETTINGS, ChunkStore, plan_hash, 
 __all__ = ["CHUNK_SIZE", "SweepInterrupted", "factors_for", "sweep"]
 
 CHUNK_SIZE = 256
+# a whole car takes about 1 s per configuration (one after the other): a chunk of 16 keeps an
+# interrupt's wait, the chunk in flight, under half a minute
+VEHICLE_CHUNK_SIZE = 16
 MAX_WORKERS = 64  # threads a sweep may ask of the mapped graph (a typo guard, not a tuning)
 
 
@@ -99,6 +103,17 @@ def _check_used(design: str, values: dict):
             )
 
 
+def _check_vehicle(workers, scheduler):
+    """Refuse the settings a whole-car sweep does not use: it solves one configuration after the
+    other in this process (its solve is a continuation along ay, not a mapped graph)."""
+    for name, value in (("workers", workers), ("scheduler", scheduler)):
+        if value is not None:
+            raise ProblemError(
+                f'{name}: a whole-car sweep ([load_case] type = "vehicle") solves one configuration '
+                "after the other in this process, without threads or Dask; leave it out"
+            )
+
+
 def _check_settings(convention, fmt, chunk_size, workers):
     if convention not in CONVENTIONS:
         raise ProblemError(f"convention: {convention!r} is not one of {', '.join(CONVENTIONS)}")
@@ -124,7 +139,7 @@ def sweep(
     fmt: str = "parquet",
     resume: bool = False,
     progress: bool = False,
-    chunk_size: int = CHUNK_SIZE,
+    chunk_size: int | None = None,
     compiled: bool = True,
     scheduler=None,
     figures=None,
@@ -145,6 +160,11 @@ def sweep(
         rest.
     workers : int, optional
         Threads of the mapped graph: per sweep here, per chunk on a Dask worker (default 1 there).
+        A whole-car problem takes neither ``workers`` nor ``scheduler``: it is solved one
+        configuration after the other (:mod:`suspopt.model.vehicle_batch`).
+    chunk_size : int, optional
+        Configurations per chunk (the unit of ``resume``): by default :data:`CHUNK_SIZE`, for a
+        whole-car problem :data:`VEHICLE_CHUNK_SIZE`.
     scheduler : str or distributed.Client, optional
         Run the chunks on Dask (:mod:`suspopt.studies.sweep.dask`): ``"local:N"`` starts N worker
         processes on this machine for this sweep, ``"tcp://host:8786"`` uses a running scheduler,
@@ -163,6 +183,10 @@ def sweep(
         SIGINT or SIGTERM arrived; every finished chunk is on disk (see the module docstring).
     """
     t0 = time.perf_counter()
+    if is_vehicle(problem):
+        _check_vehicle(workers, scheduler)
+    if chunk_size is None:
+        chunk_size = VEHICLE_CHUNK_SIZE if is_vehicle(problem) else CHUNK_SIZE
     _check_settings(convention, fmt, chunk_size, workers)
     factors = factors_for(problem, factors)
     table = make_design(design, factors, range_mm=range_mm, levels=levels, samples=samples, seed=seed)

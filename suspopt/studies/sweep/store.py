@@ -21,8 +21,7 @@ from suspopt.core.geometry import DESIGN_FACTORS
 from suspopt.errors import ProblemError
 from suspopt.figures.curves import SWEEP_FIGURE_FILES
 from suspopt.io.files import tmp_path_for, write_parquet_atomic, write_text_atomic
-from suspopt.model.performance import PERFORMANCE
-from suspopt.studies.sweep.chunks import CURVE_KEEP
+from suspopt.studies.sweep.chunks import layout
 
 log = logging.getLogger("suspopt")
 META_KEY = b"suspopt"  # Parquet schema metadata of a chunk file: its plan and number
@@ -259,10 +258,11 @@ class ChunkStore:
         return {"plan": self.plan_hash, "chunk": k, "model_version": MODEL_VERSION, "suspopt": __version__}
 
     def expected_schemas(self):
+        performance, curve_columns, _ = layout(self.problem)
         offsets = [(c, "int64" if c == "phase" else "double") for c in self.table.columns]
-        rows = [("config_id", "int64"), *offsets, *[(c, "double") for c in (*DESIGN_FACTORS, *PERFORMANCE)],
+        rows = [("config_id", "int64"), *offsets, *[(c, "double") for c in (*DESIGN_FACTORS, *performance)],
                 ("centring", "bool"), ("converged", "bool"), ("error", "string")]  # fmt: skip
-        curves = [("config_id", "int64"), *[(c, "double") for c in CURVE_KEEP], ("converged", "bool")]
+        curves = [("config_id", "int64"), *[(c, "double") for c in curve_columns], ("converged", "bool")]
         return rows, curves
 
     def mismatch(self, k: int, rows_schema, curves_schema, rows: pd.DataFrame, curve_ids) -> str | None:
@@ -284,7 +284,7 @@ class ChunkStore:
             return f"it does not hold config ids {ids[0]}..{ids[-1]}"
         if not np.array_equal(rows[list(part.columns)].to_numpy(), part.to_numpy()):
             return "its offsets differ from the plan's design"
-        n_ay = len(self.problem.ay_grid_mps2)
+        n_ay = layout(self.problem)[2]
         if not np.array_equal(curve_ids, np.repeat(ids, n_ay)):
             return f"its curves do not hold {n_ay} points of each of config ids {ids[0]}..{ids[-1]}"
         return None

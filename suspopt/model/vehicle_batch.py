@@ -1,0 +1,117 @@
+"""Whole-car configurations in a batch: the front corner's design factors and the car's curves.
+
+The design factors are the axle engine's own functions of the front corner (compiled the same
+way, so a whole-car sweep's factors equal an axle sweep's of the same corner to the last bit).
+The whole car is solved one configuration after the other: :meth:`VehicleGraph.solve
+<suspopt.model.vehicle.VehicleGraph.solve>` continues along ay with Python control flow, it is
+no mapped graph.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from suspopt.core import maths as m
+from suspopt.core.geometry import CONVENTIONS
+from suspopt.corners.mechanism import mechanism_faults
+from suspopt.model import vehicle
+from suspopt.model.axle import AxleGraph, design_factor_expressions
+from suspopt.model.engine import cache_dir
+
+log = logging.getLogger("suspopt")
+_FACTORS: dict = {}
+
+
+def vehicle_performance_names() -> tuple:
+    """The performance of a whole-car evaluation, read when asked (the list may grow)."""
+    return tuple(vehicle.VEHICLE_PERFORMANCE)
+
+
+def curve_names() -> tuple:
+    """The columns of a whole car's curve point: its ay and every output of the graph."""
+    return ("ay_mps2", *vehicle.OUTPUTS)
+
+
+class FrontFactors:
+    """The design factors of a whole-car problem's front corner, as :class:`~suspopt.model.engine.
+    Engine` computes them for an axle problem of the same corner."""
+
+    def __init__(self, problem, compiled: bool = True):
+        graph = AxleGraph(problem)
+        fns = [m.Function(f"factors_{c}", [graph.hp], [design_factor_expressions(graph, c)])
+               for c in CONVENTIONS]  # fmt: skip
+        self.compiled = False
+        if compiled:
+            loaded = m.compile_functions(fns, cache_dir())
+            if loaded is None:
+                log.warning("no C compiler found: running the graph in CasADi's virtual machine")
+            else:
+                fns, self.compiled = loaded, True
+        self._factors = dict(zip(CONVENTIONS, fns, strict=True))
+
+    def __call__(self, hp: np.ndarray, convention: str) -> np.ndarray:
+        """(n, len(DESIGN_FACTORS)) for the rows of ``hp`` [m]."""
+        fn = self._factors[convention]
+        return m.to_numpy(fn.map(len(hp))(hp.T)).T
+
+
+def front_factors_for(problem, compiled: bool = True) -> FrontFactors:
+    """The (cached) :class:`FrontFactors` of a problem's model."""
+    key = (compiled, problem.model_key())
+    if key not in _FACTORS:
+        _FACTORS[key] = FrontFactors(problem, compiled)
+    return _FACTORS[key]
+
+
+@dataclass
+class VehicleBatch:
+    """n whole-car configurations: failed ones have NaN values and an error text."""
+
+    factors: np.ndarray  # (n, len(DESIGN_FACTORS)), NaN where the corner is no mechanism
+    performance: np.ndarray  # (n, len(vehicle_performance_names()))
+    curves: np.ndarray  # (n, ay_points, len(curve_names()))
+    point_ok: np.ndarray  # (n, ay_points): the point solved and its configuration converged
+    converged: np.ndarray  # (n,)
+    errors: list
+    centring: list  # True / False, None where the curve did not converge
+
+
+def evaluate_vehicle_batch(factors: FrontFactors, problem, hp: np.ndarray, convention: str,
+                           between=None) -> VehicleBatch:  # fmt: skip
+    """Design factors and whole-car curves of the rows of ``hp`` [m] (front hardpoints).
+
+    A corner that is no mechanism is not solved (its fault is its error). ``between`` is called
+    before each configuration (a sweep's check for a signal)."""
+    from suspopt.model.evaluate import vehicle_outcome
+
+    names, columns = vehicle_performance_names(), curve_names()
+    n, k = len(hp), problem.load_case.ay_points
+    values = factors(hp, convention)
+    perf = np.full((n, len(names)), np.nan)
+    curves = np.full((n, k, len(columns)), np.nan)
+    point_ok = np.zeros((n, k), bool)
+    converged = np.zeros(n, bool)
+    errors, centring = [""] * n, [None] * n
+    for i, fault in enumerate(mechanism_faults(hp, problem.suspension)):
+        if between is not None:
+            between()
+        if fault:
+            values[i] = np.nan
+            errors[i] = fault
+            continue
+        out = vehicle_outcome(problem, hp[i])
+        if len(out.curve) != k:  # only the grip probe's curve has another length: no grid reached
+            errors[i] = out.error or f"no grip limit found below {vehicle.GRIP_MAX_MPS2:g} m/s²"
+            continue
+        converged[i], errors[i], centring[i] = out.converged, out.error, out.centring
+        solved = out.curve["converged"].to_numpy(bool)  # a point whose own solve failed is NaN
+        curves[i, :, 0] = out.curve["ay_mps2"].to_numpy(float)
+        for j, name in enumerate(columns[1:], start=1):
+            curves[i, :, j] = np.where(solved, out.curve[name].to_numpy(float), np.nan)
+        point_ok[i] = solved & out.converged
+        if out.converged:
+            perf[i] = [np.nan if out.performance.get(p) is None else out.performance[p] for p in names]
+    return VehicleBatch(values, perf, curves, point_ok, converged, errors, centring)
