@@ -83,9 +83,8 @@ def test_evaluate_command_on_a_whole_car(capsys):
     assert "the whole car's figures are not drawn yet" in capsys.readouterr().err
 
 
-def test_commands_that_take_an_axle_only_say_so(tmp_path, capsys):
-    args = ["sweep", FILE, "--design", "lhs", "--samples", "4", "--out", str(tmp_path / "s"), "--quiet"]
-    assert main(args) == 2
+def test_commands_that_take_an_axle_only_say_so(capsys):
+    assert main(["kinematics", FILE]) == 2
     err = capsys.readouterr().err
     assert 'A whole-car problem is evaluated by `suspopt evaluate`' in err and "Traceback" not in err
 

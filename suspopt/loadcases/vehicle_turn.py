@@ -277,8 +277,9 @@ class VehicleTurn(LoadCase):
     def _axle_only(self, what: str):
         raise ProblemError(
             f'load_case.type = "vehicle": {what} belongs to the front axle\'s load case. A whole-car '
-            "problem is evaluated by `suspopt evaluate` (and suspopt.evaluate) so far; sweep, analyze "
-            '--with-model, inverse, tolerance, pareto and kinematics take [load_case] type = "axle"'
+            "problem is evaluated by `suspopt evaluate` and swept by `suspopt sweep` (and the library's "
+            'evaluate and sweep) so far; analyze --with-model, inverse, tolerance, pareto and kinematics '
+            'take [load_case] type = "axle"'
         )
 
     def start_table(self, vehicle, tyre, source: str = "<memory>"):
