@@ -151,3 +151,14 @@ def test_analyze_of_a_whole_car_sweep(swept, capsys):
     err = capsys.readouterr().err
     missing = "max_rack_force_N" not in vehicle.VEHICLE_PERFORMANCE
     assert ("max_rack_force_N: not a column of the sweep table" in err) == missing and "Traceback" not in err
+
+
+def test_the_castor_figure_follows_a_maximum_rack_force_column(swept):
+    from suspopt.studies.sweep.outputs import figure_job
+
+    df, out = swept
+    assert figure_job(out, df)["parts"] == ([0, 2] if "max_rack_force_N" in df else [0])
+    with_max = df.assign(max_rack_force_N=np.arange(6.0))
+    job = figure_job(out, with_max)
+    assert job["parts"] == [0, 2] and list(job["max_rack_force_n"]) == list(range(6))
+    assert job["ay"].shape == (6, 21) and job["slip"] is None

@@ -21,7 +21,7 @@ from suspopt.core.geometry import DESIGN_FACTORS
 from suspopt.errors import ProblemError
 from suspopt.figures.curves import SWEEP_FIGURE_FILES
 from suspopt.io.files import tmp_path_for, write_parquet_atomic, write_text_atomic
-from suspopt.studies.sweep.chunks import layout
+from suspopt.studies.sweep.chunks import is_vehicle, layout
 
 log = logging.getLogger("suspopt")
 META_KEY = b"suspopt"  # Parquet schema metadata of a chunk file: its plan and number
@@ -42,9 +42,11 @@ def written_files(n_chunks: int, fmt: str) -> list[str]:
 
 
 def input_files(problem) -> list:
-    """The files besides the problem file that a problem's numbers were read from (a tyre's .tir)."""
-    tyre_file = getattr(problem.tyre, "file", None)
-    return [tyre_file] if tyre_file is not None else []
+    """The files besides the problem file that a problem's numbers were read from (a tyre's .tir;
+    a whole car's rear tyre may have its own)."""
+    tyres = [problem.tyre, *([problem.load_case.rear.tyre] if is_vehicle(problem) else [])]
+    files = [getattr(tyre, "file", None) for tyre in tyres]
+    return [f for f in files if f is not None]
 
 
 def _content_hash(tyre_file) -> str:
