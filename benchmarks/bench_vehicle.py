@@ -55,8 +55,10 @@ def main():
         print(f"{kind:8s} evaluate warm {warm * 1e3:9.1f} ms   thesis512 {sweep_s:8.2f} s "
               f"= {sweep_s / 512 * 1e3:8.2f} ms per configuration")  # fmt: skip
     (axle_warm, axle_sweep), (car_warm, car_sweep) = rows["axle"], rows["vehicle"]
-    print(f"vehicle / axle: evaluate warm {car_warm / axle_warm:.1f}x, per configuration in a sweep "
-          f"{car_sweep / axle_sweep:.1f}x (target: at most 4x)")
+    print(
+        f"vehicle / axle: evaluate warm {car_warm / axle_warm:.1f}x, per configuration in a sweep "
+        f"{car_sweep / axle_sweep:.1f}x (target: at most 4x)"
+    )
 
 
 if __name__ == "__main__":

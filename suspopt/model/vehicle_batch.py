@@ -79,12 +79,11 @@ class VehicleBatch:
     centring: list  # True / False, None where the curve did not converge
 
 
-def evaluate_vehicle_batch(factors: FrontFactors, problem, hp: np.ndarray, convention: str,
-                           between=None) -> VehicleBatch:  # fmt: skip
+def evaluate_vehicle_batch(factors: FrontFactors, problem, hp: np.ndarray, convention: str) -> VehicleBatch:
     """Design factors and whole-car curves of the rows of ``hp`` [m] (front hardpoints).
 
-    A corner that is no mechanism is not solved (its fault is its error). ``between`` is called
-    before each configuration (a sweep's check for a signal)."""
+    A corner that is no mechanism is not solved (its fault is its error). A point whose own solve
+    failed is NaN; ``point_ok`` also flags every point of a failed configuration."""
     from suspopt.model.evaluate import vehicle_outcome
 
     names, columns = vehicle_performance_names(), curve_names()
@@ -96,8 +95,6 @@ def evaluate_vehicle_batch(factors: FrontFactors, problem, hp: np.ndarray, conve
     converged = np.zeros(n, bool)
     errors, centring = [""] * n, [None] * n
     for i, fault in enumerate(mechanism_faults(hp, problem.suspension)):
-        if between is not None:
-            between()
         if fault:
             values[i] = np.nan
             errors[i] = fault

@@ -48,6 +48,15 @@ Interrupts
     delivers them nowhere else).
 
 Figures leave failed configurations out and say how many in their title.
+
+A whole car
+    A problem of ``[load_case] type = "vehicle"`` is swept the same way (plan, chunks, resume,
+    interrupts), but each chunk solves its configurations one after the other
+    (:mod:`suspopt.model.vehicle_batch`; chunks of :data:`VEHICLE_CHUNK_SIZE` by default, no
+    threads, no Dask). Its table has the car's performance (``VEHICLE_PERFORMANCE``) where an axle
+    sweep has the rack-force SPPs, and its curves every output of the whole-car graph per ay, on
+    each car's own grid. Of the figures the rack force against ay is drawn, castor against the
+    maximum rack force where that is a column, and not the one against the axle's common slip.
 """
 
 from __future__ import annotations
