@@ -85,10 +85,18 @@ def test_rows_are_evaluate_of_their_offsets(car, tmp_path):
             np.testing.assert_allclose(mine[k].to_numpy(), result.curve[k].to_numpy(), rtol=1e-9, atol=1e-9)
 
 
+class _NoHelper:
+    """A figure process that must not be asked: it draws the axle's three figures only."""
+
+    def draw(self, job, cancel=None):
+        raise AssertionError("a whole car's figures went to the figure process")
+
+
 def test_a_corner_that_is_no_mechanism_fails_with_its_reason(car, tmp_path):
     # h4 5.9 mm above h5 (z 383.38 against 377.53): 10 mm lower it is below, 10 mm higher still above
     low = car.with_offsets({"h4_dz_mm": -415})
-    df = sweep(low, "factorial", factors=["h4_dz_mm"], levels=2, out=tmp_path)
+    df = sweep(low, "factorial", factors=["h4_dz_mm"], levels=2, out=tmp_path, figures=_NoHelper())
+    assert (tmp_path / "rack_force_vs_ay.png").exists()
     bad, good = df.loc[0], df.loc[1]
     assert bad["h4_dz_mm"] == -10 and not bad["converged"]
     assert bad["error"] == ("not a mechanism: the strut top h4 is not above the slider point h5 "

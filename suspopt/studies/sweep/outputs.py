@@ -165,22 +165,24 @@ def figure_job(out: Path, result: pd.DataFrame, n_chunks: int | None = None) -> 
         "note": f" ({'; '.join(notes)})" if notes else "",
     }  # fmt: skip
     if whole_car:
-        job["parts"] = [0] if job["max_rack_force_n"] is None else [0, 2]
-        skipped = [SWEEP_FIGURE_FILES[k] for k in range(len(SWEEP_FIGURE_FILES)) if k not in job["parts"]]
-        log.info("a whole-car sweep: %s not drawn (%s)", ", ".join(skipped),
-                 "the axle's common slip angle and the maximum rack force are axle results"
-                 if len(skipped) > 1 else "the axle's common slip angle is an axle result")  # fmt: skip
+        why = {1: "the axle's common slip angle is no whole-car quantity"}
+        if job["max_rack_force_n"] is None:
+            why[2] = "max_rack_force_N is not a column of this table"
+        job["parts"] = [k for k in range(len(SWEEP_FIGURE_FILES)) if k not in why]
+        for k, reason in why.items():
+            log.info("a whole-car sweep: %s not drawn (%s)", SWEEP_FIGURE_FILES[k], reason)
     return job
 
 
 def draw_figures(out: Path, result: pd.DataFrame, figures=None, interrupts=None, n_chunks=None):
     """The sweep's figures: drawn by ``figures`` (a started :class:`~suspopt.figures.process.
-    FigureProcess`) if given, else here. Returns their paths; none if a signal came while the
-    helper drew (the caller's ``interrupts.check()`` then ends the sweep)."""
+    FigureProcess`) if given, else here (a whole car's, which are fewer, always here). Returns
+    their paths; none if a signal came while the helper drew (the caller's ``interrupts.check()``
+    then ends the sweep)."""
     job = figure_job(out, result, n_chunks)
     if job is None:
         return []
-    if figures is not None:
+    if figures is not None and "parts" not in job:  # the helper draws all three, its fork one of them
         signalled = None if interrupts is None else (lambda: interrupts.signum is not None)
         return figures.draw(job, cancel=signalled) or []
     from suspopt.figures.curves import sweep_figures
