@@ -1,70 +1,64 @@
-"""The whole car against the front axle, per configuration, in one run.
+"""The whole car beside the axle: `evaluate` warm and a thesis512 sweep end to end, in one run.
 
-- ``evaluate``: ``suspopt.evaluate`` warm (graphs built, the first call not timed) on the axle
-  problem (problems/thesis_mcpherson.toml) and on the whole car (problems/thesis_vehicle.toml),
-  the same front corner;
-- ``per configuration``: the axle's thesis512 sweep (in process, compiled graph cached) divided
-  by its 512 rows, against the whole car's curve (its grid and the grip search) on the first
-  ``--configs`` rows of the same design, one after the other (the whole car has no batched sweep
-  yet).
-
-Prints medians and the ratio; the issue's target is the whole car at most 4x the axle per
-configuration.
-
-    python benchmarks/bench_vehicle.py [--repeats 5] [--configs 16]
+Issue #20's target: the whole car (problems/thesis_vehicle.toml) at most 4x the axle
+(problems/thesis_mcpherson.toml, the same front corner) per configuration. Both sweeps run in
+this process with the figures drawn here, into temporary directories; the axle's graph runs
+compiled on its default threads, the whole car one configuration after the other.
+Run `python benchmarks/bench_vehicle.py [--repeats N]`.
 """
 
 import argparse
 import statistics
+import tempfile
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = {"axle": ROOT / "problems" / "thesis_mcpherson.toml",
+            "vehicle": ROOT / "problems" / "thesis_vehicle.toml"}  # fmt: skip
 
 
-def _median_time(fn, repeats: int) -> float:
+def warm_evaluate(problem, repeats: int) -> float:
+    """Median seconds of one evaluate with the graph built (h3 moved by -10..10 mm)."""
+    import suspopt
+
+    suspopt.evaluate(problem)
     times = []
-    for _ in range(repeats):
+    for i in range(repeats):
         t = time.perf_counter()
-        fn()
+        suspopt.evaluate(problem, {"h3_dz_mm": (i % 21) - 10})
         times.append(time.perf_counter() - t)
     return statistics.median(times)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--configs", type=int, default=16)
-    args = parser.parse_args()
-
+def thesis512(problem) -> float:
+    """Seconds of a thesis512 sweep end to end (tables, curves, figures, manifest)."""
     import suspopt
-    from suspopt.corners.hardpoints import flat_m
-    from suspopt.model.vehicle import vehicle_curve
-    from suspopt.studies.designs import make_design
 
-    axle = suspopt.load_problem(ROOT / "problems" / "thesis_mcpherson.toml")
-    car = suspopt.load_problem(ROOT / "problems" / "thesis_vehicle.toml")
-    for p in (axle, car):
-        suspopt.evaluate(p)  # build (and compile) the graphs first
-    t_axle = _median_time(lambda: suspopt.evaluate(axle), args.repeats)
-    t_car = _median_time(lambda: suspopt.evaluate(car), args.repeats)
-    print(f"evaluate warm: axle {t_axle * 1e3:.1f} ms, whole car {t_car * 1e3:.1f} ms, "
-          f"ratio {t_car / t_axle:.1f}")  # fmt: skip
+    with tempfile.TemporaryDirectory() as out:
+        t = time.perf_counter()
+        suspopt.sweep(problem, "thesis512", out=out)
+        return time.perf_counter() - t
 
-    suspopt.sweep(axle, "thesis512")  # compiled graph cached
-    t_sweep = _median_time(lambda: suspopt.sweep(axle, "thesis512"), max(1, args.repeats // 2))
-    design = make_design("thesis512")[: args.configs]
-    rows = [flat_m(car.with_offsets(dict(row)).hardpoints_mm) for _, row in design.iterrows()]
 
-    def curves():
-        for hp in rows:
-            vehicle_curve(car, hp)
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=10, help="warm evaluates per load case")
+    args = parser.parse_args()
+    import suspopt
 
-    t_curves = _median_time(curves, max(1, args.repeats // 2))
-    per_axle, per_car = t_sweep / 512, t_curves / len(rows)
-    print(f"per configuration: axle {per_axle * 1e3:.2f} ms (thesis512 sweep {t_sweep:.2f} s / 512), "
-          f"whole car {per_car * 1e3:.1f} ms ({len(rows)} curves), "
-          f"ratio {per_car / per_axle:.0f}")  # fmt: skip
+    rows = {}
+    for kind, path in PROBLEMS.items():
+        problem = suspopt.load_problem(path)
+        rows[kind] = warm_evaluate(problem, args.repeats), thesis512(problem)
+    for kind, (warm, sweep_s) in rows.items():
+        print(f"{kind:8s} evaluate warm {warm * 1e3:9.1f} ms   thesis512 {sweep_s:8.2f} s "
+              f"= {sweep_s / 512 * 1e3:8.2f} ms per configuration")  # fmt: skip
+    (axle_warm, axle_sweep), (car_warm, car_sweep) = rows["axle"], rows["vehicle"]
+    print(
+        f"vehicle / axle: evaluate warm {car_warm / axle_warm:.1f}x, per configuration in a sweep "
+        f"{car_sweep / axle_sweep:.1f}x (target: at most 4x)"
+    )
 
 
 if __name__ == "__main__":

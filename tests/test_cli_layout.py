@@ -60,7 +60,8 @@ def test_the_defaults_are_the_library_defaults():
     assert defaults("evaluate")["convention"] == keyword_defaults(evaluate)["convention"]
     lib = keyword_defaults(run.sweep)
     got = defaults("sweep")
-    assert got["chunk_size"] == run.CHUNK_SIZE
+    # both leave the chunk size to the sweep: CHUNK_SIZE for an axle, VEHICLE_CHUNK_SIZE for a whole car
+    assert got["chunk_size"] is None and lib["chunk_size"] is None
     assert got["design"] == lib["design"]
     assert {k: got[k] for k in ("levels", "samples", "seed", "convention")} == {
         k: lib[k] for k in ("levels", "samples", "seed", "convention")

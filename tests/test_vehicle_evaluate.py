@@ -82,10 +82,10 @@ def test_evaluate_command_on_a_whole_car(capsys):
 
 
 def test_commands_that_take_an_axle_only_say_so(tmp_path, capsys):
-    args = ["sweep", FILE, "--design", "lhs", "--samples", "4", "--out", str(tmp_path / "s"), "--quiet"]
+    args = ["tolerance", FILE, "--tolerances", "problems/tolerances_example.toml", "--out", str(tmp_path)]
     assert main(args) == 2
     err = capsys.readouterr().err
-    assert 'A whole-car problem is evaluated by `suspopt evaluate`' in err and "Traceback" not in err
+    assert "A whole-car problem is evaluated by `suspopt evaluate`" in err and "Traceback" not in err
 
 
 def test_the_readme_numbers_of_the_thesis_car(car):

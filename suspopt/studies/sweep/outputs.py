@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from suspopt.figures.curves import SWEEP_FIGURE_FILES
 from suspopt.io.files import tmp_path_for, write_csv_atomic, write_parquet_atomic, write_text_atomic
 from suspopt.studies.sweep.chunks import centring_counts
 from suspopt.studies.sweep.store import META_KEY, recorded_files
@@ -149,27 +150,39 @@ def figure_job(out: Path, result: pd.DataFrame, n_chunks: int | None = None) -> 
     failed = len(result) - len(ok)
     if failed:
         notes.append(f"{failed} of {len(result)} failed, left out")
-    wide = {  # one row per configuration, one column per ay point
-        x: curves.pivot(index="config_id", columns="ay_mps2", values=x).to_numpy()
-        for x in ("ay_mps2", "slip_deg", "rack_force_N")
+    whole_car = "slip_deg" not in curves  # a whole-car sweep: no common slip angle of the axle
+    # one row per configuration, one column per point of its curve (a whole car's ay differ)
+    curves = curves.assign(point=curves.groupby("config_id").cumcount())
+    wide = {
+        x: curves.pivot(index="config_id", columns="point", values=x).to_numpy()
+        for x in ("ay_mps2", "rack_force_N", *(() if whole_car else ("slip_deg",)))
     }
     rows = result[result["converged"]]
-    return {
-        "out_dir": str(out), "ay": wide["ay_mps2"], "slip": wide["slip_deg"],
+    job = {
+        "out_dir": str(out), "ay": wide["ay_mps2"], "slip": wide.get("slip_deg"),
         "force": wide["rack_force_N"], "castor_deg": rows["castor_deg"].to_numpy(float),
-        "max_rack_force_n": rows["max_rack_force_N"].to_numpy(float),
+        "max_rack_force_n": rows["max_rack_force_N"].to_numpy(float) if "max_rack_force_N" in rows else None,
         "note": f" ({'; '.join(notes)})" if notes else "",
     }  # fmt: skip
+    if whole_car:
+        why = {1: "the axle's common slip angle is no whole-car quantity"}
+        if job["max_rack_force_n"] is None:
+            why[2] = "max_rack_force_N is not a column of this table"
+        job["parts"] = [k for k in range(len(SWEEP_FIGURE_FILES)) if k not in why]
+        for k, reason in why.items():
+            log.info("a whole-car sweep: %s not drawn (%s)", SWEEP_FIGURE_FILES[k], reason)
+    return job
 
 
 def draw_figures(out: Path, result: pd.DataFrame, figures=None, interrupts=None, n_chunks=None):
     """The sweep's figures: drawn by ``figures`` (a started :class:`~suspopt.figures.process.
-    FigureProcess`) if given, else here. Returns their paths; none if a signal came while the
-    helper drew (the caller's ``interrupts.check()`` then ends the sweep)."""
+    FigureProcess`) if given, else here (a whole car's, which are fewer, always here). Returns
+    their paths; none if a signal came while the helper drew (the caller's ``interrupts.check()``
+    then ends the sweep)."""
     job = figure_job(out, result, n_chunks)
     if job is None:
         return []
-    if figures is not None:
+    if figures is not None and "parts" not in job:  # the helper draws all three, its fork one of them
         signalled = None if interrupts is None else (lambda: interrupts.signum is not None)
         return figures.draw(job, cancel=signalled) or []
     from suspopt.figures.curves import sweep_figures
