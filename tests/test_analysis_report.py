@@ -207,3 +207,21 @@ def test_the_thesis_procedure_is_labelled_and_hides_aliased_estimates(tmp_path):
     assert bool(csv.loc[term, "vif_aliased"]) and np.isfinite(csv.loc[term, "estimate"])
     # the R² classes appear in this section only, not beside other models
     assert "suspicious" not in md.replace(section, "")
+
+
+def test_the_summary_of_a_results_directory(tmp_path):
+    # read from the directory's problem.toml and manifest.json, without building the model
+    import json
+    import shutil
+
+    from suspopt.io.sweep_results import sweep_summary
+
+    assert sweep_summary(tmp_path) == {}  # a table copied without its directory: nothing to say
+    shutil.copy("problems/thesis_vehicle.toml", tmp_path / "problem.toml")
+    (tmp_path / "manifest.json").write_text(json.dumps({"design": "lhs", "samples": 12, "seed": 2}))
+    s = sweep_summary(tmp_path)
+    assert (s["problem"], s["suspension"], s["rear"]) == ("thesis_vehicle", "McPherson", "double wishbone")
+    assert s["tyre"] == "pacejka87 (the thesis' tables)" and (s["design"], s["samples"]) == ("lhs", 12)
+    shutil.copy("problems/thesis_mcpherson_mf61.toml", tmp_path / "problem.toml")
+    s = sweep_summary(tmp_path)
+    assert "rear" not in s and s["tyre"].startswith("mf61 (") and s["tyre"].endswith(".tir)")

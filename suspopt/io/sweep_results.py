@@ -72,6 +72,8 @@ def sweep_summary(results: Path) -> dict:
         kind = tyre.get("model", "mf61" if "file" in tyre else "pacejka87")
         source = Path(tyre["file"]).name if "file" in tyre else "the thesis' tables"
         out["tyre"] = f"{kind} ({source})"
+        if doc.get("load_case", {}).get("type") == "vehicle":  # a whole car: name its rear as well
+            out["rear"] = corners.get(str(doc.get("rear", {}).get("type", corners.DEFAULT))).label
     try:
         manifest = json.loads((results / MANIFEST_FILE).read_text())
     except (OSError, UnicodeDecodeError, ValueError):

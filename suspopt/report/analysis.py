@@ -167,7 +167,8 @@ def _header(a, source: str, summary: dict) -> list:
         src = summary.get("problem_source")
         what.append(f"Problem `{name}`" + (f" ({src})" if src and src != name else ""))
     if "suspension" in summary:
-        what.append(f"a {summary['suspension']} front axle")
+        car = f" on the whole car, with a {summary['rear']} rear" if "rear" in summary else ""
+        what.append(f"a {summary['suspension']} front axle{car}")
     if "tyre" in summary:
         what.append(f"tyre {summary['tyre']}")
     analysed = a.n_rows - a.n_failed
