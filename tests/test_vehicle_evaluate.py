@@ -103,6 +103,7 @@ def test_the_readme_numbers_of_the_thesis_car(car):
         assert perf[key] == pytest.approx(float(printed), abs=0.6 * 10.0**-digits), key
 
 
+@pytest.mark.slow
 def test_kinematics_of_the_front_corner(tmp_path):
     # the whole car's front corner is the thesis' corner: the same sweeps, to the bit; with the car's
     # wheelbase the rack sweep adds the Ackermann and turning-radius columns

@@ -35,6 +35,7 @@ def swept(car, tmp_path_factory):
     return sweep(car, out=out, chunk_size=4, **DESIGN), out
 
 
+@pytest.mark.slow
 def test_the_table_and_the_curves(swept, car):
     df, out = swept
     table = pd.read_parquet(out / "sweep.parquet")
@@ -66,6 +67,7 @@ def test_design_factors_are_the_axle_sweeps_of_the_same_corner(swept):
     pd.testing.assert_frame_equal(df[list(DESIGN_FACTORS)], axle[list(DESIGN_FACTORS)], check_exact=True)
 
 
+@pytest.mark.slow
 def test_rows_are_evaluate_of_their_offsets(car, tmp_path):
     # without h8_dx: evaluate refuses a front wheel centre moved in x by more than the 1 mm that
     # vehicle.wheelbase_mm is checked to (the sweep computes such rows, as the axle sweep does)
@@ -109,6 +111,7 @@ def test_a_corner_that_is_no_mechanism_fails_with_its_reason(car, tmp_path):
     assert not failed["converged"].any() and failed[list(vehicle.OUTPUTS)].isna().all().all()
 
 
+@pytest.mark.slow
 def test_an_interrupted_sweep_resumes_to_the_same_table(swept, car, tmp_path, monkeypatch):
     whole, out = swept
     real = local_module.evaluate_vehicle_chunk
