@@ -69,6 +69,7 @@ def test_rates_option_on_the_command_line(tmp_path):
 # a quiet, visible run
 
 
+@pytest.mark.slow  # writes a whole report (its figures take seconds)
 def test_warnings_are_caught_and_counted_not_shown(tmp_path, monkeypatch):
     real, calls = analysis_module.ols, []
 

@@ -23,6 +23,7 @@ def run(args, capsys):
     return code, capsys.readouterr().err
 
 
+@pytest.mark.slow  # writes a whole report (its figures take seconds)
 def test_a_good_csv_sweep_is_analysed(sweep_dir, capsys):
     code, err = run(["analyze", str(sweep_dir)], capsys)
     assert code == 0, err

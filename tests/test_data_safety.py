@@ -132,6 +132,7 @@ def test_the_manifest_records_what_was_used(tmp_path, problem):
     assert (manifest["levels"], manifest["samples"], manifest["seed"]) == (2, None, None)
 
 
+@pytest.mark.slow  # writes a whole report (its figures take seconds)
 def test_csv_format_writes_csv_curves_that_analyze_and_resume_read(tmp_path, problem):
     whole = sweep(problem, out=tmp_path / "p", **SMALL)
     table = sweep(problem, out=tmp_path / "c", fmt="csv", **SMALL)

@@ -115,6 +115,7 @@ def test_round_off_is_not_variation():
 # singular blocks and aliased terms
 
 
+@pytest.mark.slow  # writes a whole report (its figures take seconds)
 def test_proportional_responses_make_the_determinant_zero_in_words(tmp_path):
     df = synthetic_table()
     df["on_centre_rate_N_per_mps2"] = 2.3 * df["on_centre_rate_N_per_deg"]  # exact multiple
@@ -132,6 +133,7 @@ def test_proportional_responses_make_the_determinant_zero_in_words(tmp_path):
     _no_nonsense(md)
 
 
+@pytest.mark.slow  # writes a whole report (its figures take seconds)
 def test_aliased_factors_show_vifs_as_above_the_limit(tmp_path):
     df = synthetic_table(n=120)
     df["kingpin_offset_wc_mm"] = df["scrub_radius_mm"] + 67.0  # moves one for one, as with h8 y alone

@@ -59,6 +59,7 @@ def test_the_table_and_the_curves(swept, car):
     assert not (out / "rack_force_vs_slip.png").exists()  # the axle's common slip angle: no such thing
 
 
+@pytest.mark.slow  # writes a whole report (its figures take seconds)
 def test_design_factors_are_the_axle_sweeps_of_the_same_corner(swept):
     # the front corner of thesis_vehicle.toml is thesis_mcpherson.toml's: the same factors, bit for bit
     df, _ = swept
