@@ -387,7 +387,8 @@ class VehicleGraph:
             z, out, res, ok = self._newton(z_prev, ay, hp)
         return z, out, res, ok
 
-    def solve(self, hp, ay_grid, grip: bool = True, windows: dict | None = None) -> VehicleCurve:
+    def solve(self, hp, ay_grid, grip: bool = True, windows: dict | None = None,
+              performance: bool = True) -> VehicleCurve:  # fmt: skip
         """The curve over ``ay_grid`` (ascending from 0) for front hardpoints ``hp`` [m].
 
         ay = 0 from the design; each next point from the last converged one. A point that fails
@@ -395,6 +396,7 @@ class VehicleGraph:
         the grip limit is bisected between the last converged ay and the first failed one
         (above the grid if none failed, up to GRIP_MAX_MPS2). With ``windows`` (``{"on_centre_rate":
         (a0, a1), "drop_rate": (a0, a1)}`` [m/s²]) the performance gains the SPPs of :meth:`spp`.
+        ``performance=False`` leaves the performance empty (a curve solved for its grip limit only).
         """
         hp = np.asarray(hp, dtype=float).ravel()
         ay_grid = np.asarray(ay_grid, dtype=float)
@@ -417,7 +419,7 @@ class VehicleGraph:
             z_prev, ay_prev = z, ay
         curve = VehicleCurve(ay_grid, {k: table[:, j] for j, k in enumerate(OUT)}, converged, residual,
                              states=states)  # fmt: skip
-        if converged[0] and ay_grid[0] == 0.0:
+        if performance and converged[0] and ay_grid[0] == 0.0:
             curve.performance = self.performance(hp, states[0])
             if windows is not None:
                 self.spp(hp, curve, windows)
@@ -449,7 +451,8 @@ class VehicleGraph:
         """The on-centre gradients from the tangent at ay = 0 (IFT: exact derivatives)."""
         _, dout = self.tangent(z0, 0.0, hp)
         d = OUT.unpack(m.to_numpy(dout).ravel())
-        rate = abs(m.to_float(m.Function("sr", [self.hp], [self._steer_rate_per_m()])(hp)))
+        rate, k_front, k_rear = (m.to_float(v) for v in self.design_rates(hp))
+        rate = abs(rate)
         ratio = (360.0 / self.steering.rack_travel_per_rev_mm) / (rate * _DEG * 1e-3)  # sw deg per wheel deg
         ackermann = self.wheelbase * G / self.speed**2 * _DEG  # deg per g
         return {
@@ -458,7 +461,7 @@ class VehicleGraph:
             "road_wheel_understeer_gradient_deg_per_g": G * d["mean_front_steer_deg"] - ackermann,
             "steering_sensitivity_g_per_100deg": 100.0 / (G * d["sw_angle_deg"]),
             "roll_gradient_deg_per_g": G * d["roll_deg"],
-            "front_roll_stiffness_share": self.front_roll_stiffness_share(hp),
+            "front_roll_stiffness_share": k_front / (k_front + k_rear),
         }
 
     # -- the thesis' SPPs of the rack-force curve ---------------------------------------------
@@ -556,8 +559,9 @@ class VehicleGraph:
             prev = mid
         return f"the maximum of the rack force could not be located in {max_refine} steps"
 
-    def axle_roll_stiffness_Nm_per_rad(self, hp, name) -> float:
-        """Springs and bar of one axle at design, at the wheels: (k MR² / 2 + k_bar) track² [N m/rad].
+    def _axle_roll_stiffness(self, name):
+        """Springs and bar of one axle at design, at the wheels: (k MR² / 2 + k_bar) track² [N m/rad],
+        symbolic in ``hp``.
 
         MR = dL/dz of the contact point's vertical travel at fixed rack travel (IFT at design).
         """
@@ -570,8 +574,19 @@ class VehicleGraph:
         x_l = m.substitute(m.substitute(x_l, x, x0), ls, c.design_coordinate)
         omega = angular_velocity(pose_quaternion(x0), pose_quaternion(x_l))
         dz = (pose_origin(x_l) + m.cross(omega, ax.design_contact - pose_origin(x0)))[2]
-        k = (ax.spring_N_per_m / dz**2 / 2 + ax.bar_N_per_m) * ax.track_m**2
-        return m.to_float(m.Function("k_roll", [self.hp], [k])(hp))
+        return (ax.spring_N_per_m / dz**2 / 2 + ax.bar_N_per_m) * ax.track_m**2
+
+    @cached_property
+    def design_rates(self):
+        """hp -> (the front-left steer rate per unit rack travel on a steering rig [rad/m], the
+        front and the rear axle's roll stiffness at design [N m/rad]): what :meth:`performance`
+        reads besides the tangent, built once per graph."""
+        rates = [self._steer_rate_per_m(), *(self._axle_roll_stiffness(a) for a in ("front", "rear"))]
+        return m.Function("design_rates", [self.hp], rates)
+
+    def axle_roll_stiffness_Nm_per_rad(self, hp, name) -> float:
+        """One axle's roll stiffness at design, at the wheels [N m/rad] (see :meth:`design_rates`)."""
+        return m.to_float(self.design_rates(hp)[1 if name == "front" else 2])
 
     def front_roll_stiffness_share(self, hp) -> float:
         kf = self.axle_roll_stiffness_Nm_per_rad(hp, "front")
@@ -622,9 +637,12 @@ def vehicle_curve(problem, hp) -> VehicleCurve:
     windows = {"on_centre_rate": win.on_centre_window_mps2, "drop_rate": win.drop_window_mps2}
     if case.ay_max_mps2 is not None:
         return graph.solve(hp, case.grid_mps2(), windows=windows)
-    probe = graph.solve(hp, np.linspace(0.0, GRIP_SEARCH_MPS2, 21))
-    if not math.isfinite(probe.grip_limit_mps2):
-        return probe  # no equilibrium even at ay = 0, or none lost below 5 g: the caller says so
+    # the probe only finds the grip limit: the performance comes from the curve solved below
+    probe = graph.solve(hp, np.linspace(0.0, GRIP_SEARCH_MPS2, 21), performance=False)
+    if not math.isfinite(probe.grip_limit_mps2):  # no equilibrium even at ay = 0, or none lost
+        if probe.converged[0]:  # below 5 g: the caller says so
+            probe.performance = graph.performance(hp, probe.states[0])
+        return probe
     grid = np.linspace(0.0, GRIP_SHARE * probe.grip_limit_mps2, case.ay_points)
     curve = graph.solve(hp, grid, grip=False, windows=windows)
     curve.grip_limit_mps2 = probe.grip_limit_mps2
