@@ -1,10 +1,10 @@
 """Problem files: the embedded default, ISO 8855 input, and every promised error message."""
 
 import math
-import re
 from pathlib import Path
 
 import pytest
+from problem_texts import as_iso8855
 
 from suspopt import ProblemError, load_problem
 from suspopt.cli import main
@@ -24,12 +24,7 @@ def test_embedded_default_is_the_problems_file(problem):
 
 
 def test_iso8855_file_is_converted(tmp_path, problem):
-    def to_iso(match):
-        x, y, z = (float(v) for v in match.group(2).split(","))
-        return f"{match.group(1)}[{-x}, {-y}, {z}]"
-
-    text = re.sub(r"^(h\d = )\[([^\]]+)\]", to_iso, TEXT, flags=re.M)
-    text = text.replace('frame = "x_rear_y_right_z_up"', 'frame = "iso8855"')
+    text = as_iso8855(TEXT, r"h\d")
     path = tmp_path / "iso.toml"
     path.write_text(text)
     iso = load_problem(path)

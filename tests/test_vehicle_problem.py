@@ -7,6 +7,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from problem_texts import as_iso8855
 
 from suspopt import ProblemError, load_problem
 from suspopt.io.problem import problem_from_dict, problem_to_toml
@@ -137,12 +138,7 @@ def test_a_free_length_and_a_mcpherson_rear_round_trip(tmp_path, car_problem):
 
 
 def test_an_iso8855_whole_car_is_converted(tmp_path, car_problem):
-    def to_iso(match):
-        x, y, z = (float(v) for v in match.group(2).split(","))
-        return f"{match.group(1)}[{-x}, {-y}, {z}]"
-
-    text = re.sub(r"^(\w+ = )\[([-\d.]+, [-\d.]+, [-\d.]+)\]", to_iso, TEXT, flags=re.M)
-    text = text.replace('frame = "x_rear_y_right_z_up"', 'frame = "iso8855"')
+    text = as_iso8855(TEXT)
     assert "[-1728.1, 756.71, 259.1]" in text and "[-4328.1, 750.0, 259.1]" in text
     path = tmp_path / "iso.toml"
     path.write_text(text)
