@@ -259,8 +259,10 @@ def _thesis_finding(a) -> str:
     tc = a.thesis_comparison
     if "published" not in tc:
         return ""
-    lead = _thesis_lead(a)
-    return "The sweep is the thesis' design (thesis512): w" + lead[lead.index("With the thesis") + 1 :]
+    return (
+        f"The sweep is the thesis' design (thesis512){_range_caveat(a)}: with the thesis convention the "
+        f"design-factor block {_table_54_match(a)}."
+    )
 
 
 def _contents(body: list) -> list:
@@ -532,22 +534,30 @@ def _thesis_lead(a) -> str:
             "and at 0 or +r), so it is not compared with the published Table 5.4; below are its own rows' "
             "design factors in both conventions."
         )
+    return (
+        f"This is the thesis' design (thesis512){_range_caveat(a)}. With the thesis convention the "
+        f"design-factor block {_table_54_match(a)}."
+    )
+
+
+def _range_caveat(a) -> str:
+    """For a thesis512 sweep at another range than the thesis' 10 mm: that differences are expected."""
+    if a.design_range_mm == 10:
+        return ""
+    return (
+        f" (the thesis swept +-10 mm, this sweep +-{a.design_range_mm:g} mm, so expect differences "
+        "beyond rounding)"
+    )
+
+
+def _table_54_match(a) -> str:
+    """How the reproduced design-factor block compares with the published one (3 decimals)."""
+    tc = a.thesis_comparison
     common = [f for f in tc["published"].index if f in tc["thesis"].index]
     reproduced = tc["thesis"].loc[common, common].round(3)
     diff = float((reproduced - tc["published"].loc[common, common]).abs().to_numpy().max())
-    rng = ""
-    if a.design_range_mm != 10:
-        rng = (
-            f" (the thesis swept +-10 mm, this sweep +-{a.design_range_mm:g} mm, so expect differences "
-            "beyond rounding)"
-        )
-    return f"This is the thesis' design (thesis512){rng}. {_table_54_match(diff)}"
-
-
-def _table_54_match(diff: float) -> str:
-    """How the reproduced design-factor block compares with the published one (3 decimals)."""
     match = "in every printed digit (three decimals)" if diff < 5e-4 else f"to within {diff:.3f}"
-    return f"With the thesis convention the design-factor block matches the published Table 5.4 {match}."
+    return f"matches the published Table 5.4 {match}"
 
 
 def _trail_reading(a) -> str:
