@@ -275,3 +275,41 @@ def test_evaluate_of_a_bushed_problem_says_the_load_case_is_rigid():
     assert bushed.performance == rigid.performance
     assert any(n.startswith("bushings: the load case uses the rigid corner") for n in bushed.notes)
     assert not any(n.startswith("bushings") for n in rigid.notes)
+
+
+# -- the rack force of the compliant corner ---------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", ["mcpherson", "double_wishbone"])
+def test_the_rack_force_is_the_energy_rate_of_the_rack(bushed, kind):
+    """Virtual work: with the loads constant at the knuckle's material points (a potential), the
+    compliant corner's rack force -J_s^T lam of :meth:`CompliantCorner.loaded_equations` equals
+    -dPi*/ds, Pi* the stored elastic energy minus the loads' work at the equilibrium with the rack
+    held at s, by a central difference of two independent solves at s = +-h (to 1e-6)."""
+    problem = bushed if kind == "mcpherson" else replace(load_problem(DOUBLE_WISHBONE), bushings=DW_BUSHINGS)
+    hp = m.DM(flat_m(problem.hardpoints_mm))
+    corner = corners.get(problem.suspension).corner.build(
+        hp, problem.vehicle.loaded_radius_mm * 1e-3, np.radians(problem.static_camber_deg),
+        np.radians(problem.static_toe_deg), outboard=-1.0)  # fmt: skip
+    cc = CompliantCorner(corner, problem.bushings)
+    loads = m.DM([0, 2500.0, 4000.0, 300.0, 0, 0, 0, 0, -150.0])  # at the contact, at the centre, moment
+    z, s = m.sym("z", 14 + cc.n_q), m.sym("s")
+    coordinate = corner.design_coordinate
+    x, q, lam = cc.unpack(z)
+    g = m.Function("g", [z, s], [cc.equilibrium(z, loads, coordinate, s)])
+    solve = m.rootfinder("rf", g, tol=1e-14, max_iter=40)
+    start = cc.start()
+    pi = m.Function("pi", [z], [cc.potential(x, q, loads)])
+
+    def power(xd):  # the rate of the loads' work, as cc.load_work differentiates it
+        c_x, w_x = (m.jacobian(p, x) for p in cc.material_points(x))
+        return m.dot(loads[0:3], c_x @ xd) + m.dot(loads[3:6], w_x @ xd) + m.dot(loads[6:9], 2 * xd[4:7])
+
+    rack = m.Function("rack", [z], [cc.loaded_equations(x, coordinate, q, lam, 0.0, power)["rack_force"]])
+    z0 = solve(start, 0.0)
+    assert float(m.norm_inf(g(z0, 0.0))) < 1e-12
+    h = 1e-6
+    energy = [float(pi(solve(z0, v))) for v in (h, -h)]
+    by_energy = -(energy[0] - energy[1]) / (2 * h)
+    assert abs(by_energy) > 50.0  # a real rack force [N]
+    assert float(rack(z0)) == pytest.approx(by_energy, rel=1e-6)

@@ -243,6 +243,52 @@ class CompliantCorner:
         grad_q = m.jacobian(lagrangian, q).T / rates if self.n_q else m.vertcat()
         return m.vertcat(m.jacobian(lagrangian, x).T / FORCE_SCALE_N, grad_q, r)
 
+    def loaded_equations(self, x, length, q, lam, rack_travel, power, preload=None) -> dict:
+        """The corner's equilibrium under loads that follow the pose, as load cases apply them.
+
+        ``power(xd)`` is the virtual power of the loads on the knuckle for a pose rate xd (linear
+        in xd: a tyre's force at the material point now at its contact patch, its moment, a bar's
+        force), so its gradient Q_x is the loads' generalised force, taken at the current pose
+        rather than from a potential. With the multipliers lam (the KC rig's sign) the rows are:
+
+        - ``closure`` r(x, q, L, s) = 0 [m];
+        - ``pose``: (J_x^T lam - Q_x) / 1 kN = 0;
+        - ``bushings``: q + (J_q^T lam - f0) / k = 0 [m], f0 = ``preload`` (the joint forces
+          along each coordinate at q = 0; none: zero);
+        - ``length``: J_L^T lam [N], to be balanced by the held coordinate's own force (the car's
+          spring) or left free (the axle, whose wheel is put on the ground instead);
+        - ``rack_force``: -J_s^T lam [N], the loads' generalised force on the rack travel s held
+          by the rack (the rigid corner's virtual work, which it equals as the rates grow).
+        """
+        length_s, rack_s, xd = m.sym("length_s"), m.sym("rack_s"), m.sym("xd", 7)
+        r_s = self.residual(x, q, length_s, rack_s)
+        at = m.vertcat(length, rack_travel)
+        j_l = m.substitute(m.jacobian(r_s, length_s), m.vertcat(length_s, rack_s), at)
+        j_s = m.substitute(m.jacobian(r_s, rack_s), m.vertcat(length_s, rack_s), at)
+        r = self.residual(x, q, length, rack_travel)
+        q_x = m.jacobian(power(xd), xd).T
+        rates = m.vertcat(*(k for _, k, _ in self.coordinates))
+        bushing = m.vertcat()
+        if self.n_q:
+            f0 = 0 if preload is None else preload
+            bushing = q + (m.jacobian(r, q).T @ lam - f0) / rates
+        return {"closure": r, "pose": (m.jacobian(r, x).T @ lam - q_x) / FORCE_SCALE_N,
+                "bushings": bushing, "length": m.dot(j_l, lam), "rack_force": -m.dot(j_s, lam)}  # fmt: skip
+
+    def static_forces(self, x0, length0, rack_travel, power):
+        """(lam0, f0) of the rigid corner at pose x0 under the loads of ``power``: the joint forces
+        and the bushing forces along each coordinate there (no deflection). A load case measures
+        the deflections from its static state, with f0 as the bushings' preload, so that the
+        static state of the compliant corner is the rigid one's."""
+        q0 = m.DM.zeros(self.n_q)
+        xd = m.sym("xd", 7)
+        xs, qs = m.sym("xs", 7), m.sym("qs", self.n_q)
+        r_sym = self.residual(xs, qs, length0, rack_travel)
+        j_x = m.substitute(m.jacobian(r_sym, xs), m.vertcat(xs, qs), m.vertcat(x0, q0))
+        j_q = m.substitute(m.jacobian(r_sym, qs), m.vertcat(xs, qs), m.vertcat(x0, q0))
+        lam0 = m.solve(j_x.T, m.jacobian(power(xd), xd).T)
+        return lam0, j_q.T @ lam0
+
     def unpack(self, z):
         """(pose x, deflections q, multipliers lam) of a solution vector z."""
         return z[0:7], z[7 : 7 + self.n_q], z[7 + self.n_q :]
