@@ -265,18 +265,6 @@ def test_a_double_wishbone_file_takes_its_own_joints():
         problem_from_dict(doc, "dw.toml")
 
 
-def test_evaluate_of_a_bushed_problem_says_the_load_case_is_rigid():
-    # until the load cases take the compliant corner, a problem with bushings evaluates as the rigid
-    # one, and says so
-    import suspopt
-
-    bushed = suspopt.evaluate(suspopt.load_problem("problems/thesis_mcpherson_bushings.toml"))
-    rigid = suspopt.evaluate(suspopt.load_problem())
-    assert bushed.performance == rigid.performance
-    assert any(n.startswith("bushings: the load case uses the rigid corner") for n in bushed.notes)
-    assert not any(n.startswith("bushings") for n in rigid.notes)
-
-
 # -- the rack force of the compliant corner ---------------------------------------------------------
 
 

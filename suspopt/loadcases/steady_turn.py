@@ -29,6 +29,7 @@ import numpy as np
 
 from suspopt.core import maths as m
 from suspopt.core.validate import finite
+from suspopt.corners.base import POSE_SIZE
 from suspopt.errors import ProblemError
 from suspopt.loadcases.base import LoadCase
 
@@ -323,12 +324,8 @@ class AxleSteadyTurn(LoadCase):
         g = m.Function("slip_g", [alpha, p], [(fy - mass * ay) / (mass * G)])
         return g, m.rootfinder("slip", g, tol=SLIP_TOL, max_iter=axle.max_iter)
 
-    def point_expression(self, axle, hp, ay, alpha0) -> dict:
-        """The axle at one lateral acceleration, symbolic: a dict of the POINT quantities.
-
-        ``alpha0`` is the slip angle Newton starts from: at or below the root (see
-        :meth:`SlipTable.start`).
-        """
+    def _rigid_state(self, axle, hp, ay, alpha0) -> dict:
+        """The rigid axle at one ay: the roll, both corners' states, the slip root and the loads."""
         vehicle, tyre = axle.vehicle, axle.tyre
         slip_g, slip_rf = axle.slip_solver
         roll = math.radians(vehicle.roll_gradient_deg_per_g) / G * ay
@@ -342,12 +339,33 @@ class AxleSteadyTurn(LoadCase):
         tyre_in, tyre_out = (gamma_in, gamma_out) if tyre.feels_inclination else (0.0, 0.0)
         slip_p = m.vertcat(ay, tyre_in, tyre_out) if tyre.camber_input else ay
         alpha = slip_rf(alpha0, slip_p)
-        slip_residual = m.fabs(slip_g(alpha, slip_p))
         fy_in, mz_in = tyre.loads(fz_in, alpha, tyre_in, "inner", m)
         fy_out, mz_out = tyre.loads(fz_out, alpha, tyre_out, "outer", m)
-        # inner = left: Fy toward the turn centre is outboard (-y); mirrored outer: inboard
-        c_in = axle.corner_values(hp, y_in, roll, m.vertcat(-fy_in, fz_in, mz_in))
-        c_out = axle.corner_values(hp, y_out, -roll, m.vertcat(fy_out, fz_out, -mz_out))
+        return {
+            "roll": roll, "y_in": y_in, "y_out": y_out, "gamma_in": gamma_in, "gamma_out": gamma_out,
+            "alpha": alpha, "slip_residual": m.fabs(slip_g(alpha, slip_p)),
+            "fz_in": fz_in, "fz_out": fz_out, "fy_in": fy_in, "fy_out": fy_out,
+            "mz_in": mz_in, "mz_out": mz_out,
+            # inner = left: Fy toward the turn centre is outboard (-y); mirrored outer: inboard
+            "loads_in": m.vertcat(-fy_in, fz_in, mz_in), "loads_out": m.vertcat(fy_out, fz_out, -mz_out),
+        }  # fmt: skip
+
+    def point_expression(self, axle, hp, ay, alpha0) -> dict:
+        """The axle at one lateral acceleration, symbolic: a dict of the POINT quantities.
+
+        ``alpha0`` is the slip angle Newton starts from: at or below the root (see
+        :meth:`SlipTable.start`).
+        """
+        st = self._rigid_state(axle, hp, ay, alpha0)
+        if axle.compliant is not None:
+            return self._compliant_point(axle, hp, ay, st)
+        roll, y_in, y_out = st["roll"], st["y_in"], st["y_out"]
+        alpha, slip_residual = st["alpha"], st["slip_residual"]
+        gamma_in, gamma_out = st["gamma_in"], st["gamma_out"]
+        fz_in, fz_out, fy_in, fy_out = st["fz_in"], st["fz_out"], st["fy_in"], st["fy_out"]
+        mz_in, mz_out = st["mz_in"], st["mz_out"]
+        c_in = axle.corner_values(hp, y_in, roll, st["loads_in"])
+        c_out = axle.corner_values(hp, y_out, -roll, st["loads_out"])
         steer = m.sign(c_in["steer_rate_rad_per_m"])
         coordinate = axle.held_coordinate
         return {
@@ -365,4 +383,69 @@ class AxleSteadyTurn(LoadCase):
             "inclination_inner_deg": gamma_in * _DEG,
             "inclination_outer_deg": gamma_out * _DEG,
             "slip_residual": slip_residual,  # in units of the axle weight m g
+        }  # fmt: skip
+
+    # -- the compliant corners (docs/model.md §12.5) ------------------------------------------
+
+    def compliant_solver(self, axle):
+        """(residual, rootfinder) of the axle with compliant corners: u = (inner corner, outer
+        corner, slip angle), each corner (x, L, q, lam) as :meth:`AxleGraph.compliant_corner`;
+        parameters (ay, roll, hp, each corner's bushing preload f0). The slip row is the rigid
+        one's, with each tyre's inclination from its compliant pose."""
+        vehicle, tyre = axle.vehicle, axle.tyre
+        mass, k = vehicle.front_axle_mass_kg, axle.compliant_size
+        u, ay, roll = m.sym("u", 2 * k + 1), m.sym("ay"), m.sym("roll")
+        f0_in, f0_out = m.sym("f0_in", axle.compliant.n_q), m.sym("f0_out", axle.compliant.n_q)
+        (u_in, u_out), alpha = (u[0:k], u[k:2 * k]), u[2 * k]
+        fz_in, fz_out = vertical_loads_n(vehicle, ay)
+        gamma_in = axle.inclination(axle.hp, u_in[0:8], roll)
+        gamma_out = -axle.inclination(axle.hp, u_out[0:8], -roll)
+        tyre_in, tyre_out = (gamma_in, gamma_out) if tyre.feels_inclination else (0.0, 0.0)
+        fy_in, mz_in = tyre.loads(fz_in, alpha, tyre_in, "inner", m)
+        fy_out, mz_out = tyre.loads(fz_out, alpha, tyre_out, "outer", m)
+        rows_in, v_in = axle.compliant_corner(u_in, roll, m.vertcat(-fy_in, fz_in, mz_in), f0_in)
+        rows_out, v_out = axle.compliant_corner(u_out, -roll, m.vertcat(fy_out, fz_out, -mz_out), f0_out)
+        slip = (fy_in + fy_out - mass * ay) / (mass * G)
+        rows = m.vertcat(rows_in, rows_out, slip)
+        p = m.vertcat(ay, roll, axle.hp, f0_in, f0_out)
+        g = m.Function("compliant_axle_g", [u, p], [rows])
+        values = {
+            "gamma_in": gamma_in, "gamma_out": gamma_out, "fy_in": fy_in, "fy_out": fy_out,
+            "mz_in": mz_in, "mz_out": mz_out, "fz_in": fz_in, "fz_out": fz_out, "slip": m.fabs(slip),
+            **{f"{key}_in": v for key, v in v_in.items()}, **{f"{key}_out": v for key, v in v_out.items()},
+        }  # fmt: skip
+        out = m.Function("compliant_axle_values", [u, p], list(values.values()), ["u", "p"], list(values))
+        return g, m.rootfinder("compliant_axle", g, tol=SLIP_TOL, max_iter=axle.max_iter), out
+
+    def _compliant_point(self, axle, hp, ay, rigid):
+        """The POINT quantities with compliant corners, Newton started at the rigid solution
+        ``rigid`` (:meth:`_rigid_state`) with no deflection and the static joint forces.
+
+        Each bushing's preload is its force in the rigid axle's static state (ay = 0, the tyres'
+        loads at their slip root there, which a tyre with camber thrust or conicity makes lateral
+        too), so that deflections are measured from the static state."""
+        g, rf, values_of = axle.compliant_solver_functions
+        static = self._rigid_state(axle, hp, 0.0, 0.0)
+        (lam_in, f0_in), (lam_out, f0_out) = (axle.static_bushing_forces(hp, static[f"loads_{side}"])
+                                              for side in ("in", "out"))  # fmt: skip
+        q0 = m.DM.zeros(axle.compliant.n_q)
+        u0 = m.vertcat(rigid["y_in"], q0, lam_in, rigid["y_out"], q0, lam_out, rigid["alpha"])
+        roll = rigid["roll"]
+        p = m.vertcat(ay, roll, hp, f0_in, f0_out)
+        u = rf(u0, p)
+        v = values_of.call({"u": u, "p": p})
+        k = axle.compliant_size
+        steer = m.sign(v["steer_rate_rad_per_m_in"])
+        residual = m.norm_inf(g(u, p))
+        return {
+            "rack_force_N": -steer * (v["q_work_N_in"] - v["q_work_N_out"]),
+            "rack_force_moment_N": -steer * (v["q_moment_N_in"] - v["q_moment_N_out"]),
+            "slip_deg": u[2 * k],
+            "travel_inner_mm": 1e3 * v["travel_m_in"], "travel_outer_mm": 1e3 * v["travel_m_out"],
+            "fz_inner_N": v["fz_in"], "fz_outer_N": v["fz_out"], "fy_inner_N": v["fy_in"],
+            "fy_outer_N": v["fy_out"], "mz_inner_Nm": v["mz_in"], "mz_outer_Nm": v["mz_out"],
+            "strut_inner_mm": 1e3 * u[POSE_SIZE], "strut_outer_mm": 1e3 * u[k + POSE_SIZE],
+            "residual": residual,
+            "inclination_inner_deg": v["gamma_in"] * _DEG, "inclination_outer_deg": v["gamma_out"] * _DEG,
+            "slip_residual": v["slip"],
         }  # fmt: skip

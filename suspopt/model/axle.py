@@ -29,6 +29,7 @@ from suspopt.corners.base import (
     angular_velocity,
     ground_inboard,
     ground_normal,
+    material_velocity,
     pose_origin,
     pose_quaternion,
     state_pose,
@@ -66,6 +67,7 @@ class AxleGraph:
     def __init__(self, problem, side: str = "left"):
         v = problem.vehicle
         self.vehicle, self.tyre, self.load_case = v, problem.tyre, problem.load_case
+        self.bushings = tuple(getattr(problem, "bushings", ()))
         self.loaded_radius_m = v.loaded_radius_mm * 1e-3
         kind = corners.get(problem.suspension).corner
         self.n_hp = kind.n_coordinates
@@ -210,6 +212,89 @@ class AxleGraph:
             ["hp", "y", "roll", "loads"], list(CORNER),
         )  # fmt: skip
 
+    def _tyre_loads(self, x, roll, loads):
+        """(contact point, force, moment) of ``loads`` = [Fy inboard, Fz, Mz] at pose x on the
+        ground rolled by ``roll``, as :attr:`corner_loads` applies them."""
+        c = self.corner
+        n = ground_normal(roll)
+        if self.tyre.lateral_axis == "body":
+            lat = ground_inboard(roll, self.inboard)
+        else:
+            a = c.spin_axis(x)
+            lat = -m.unit(a - m.dot(a, n) * n)
+        return c.contact_point(x, n), loads[0] * lat + loads[1] * n, loads[2] * n
+
+    # -- the compliant corner (docs/model.md §12.5) ---------------------------------------------
+
+    @cached_property
+    def compliant(self):
+        """The corner in the problem's bushings (:class:`~suspopt.corners.compliance.CompliantCorner`),
+        or None for a rigid corner."""
+        from suspopt.corners.compliance import CompliantCorner
+
+        return CompliantCorner(self.corner, self.bushings) if self.bushings else None
+
+    @property
+    def compliant_size(self) -> int:
+        """Unknowns of one compliant corner: pose (7), held coordinate, deflections, multipliers (7)."""
+        return STATE_SIZE + self.compliant.n_q + POSE_SIZE
+
+    def _power(self, x, roll, loads):
+        """The virtual power of the tyre loads for a pose rate xd, at the material point now at the
+        contact patch."""
+        contact, force, moment = self._tyre_loads(x, roll, loads)
+        e = pose_quaternion(x)
+        return lambda xd: (m.dot(force, material_velocity(x, xd, contact))
+                           + m.dot(moment, angular_velocity(e, pose_quaternion(xd))))  # fmt: skip
+
+    @cached_property
+    def static_bushing_forces(self):
+        """(hp, loads) -> (lam0, f0): the joint forces of the design pose under the tyre loads of
+        the static state (as :attr:`corner_loads` takes them, on level ground) and each bushing's
+        force there: the preload from which a load case measures the deflections, so that its
+        static state is the rigid one."""
+        c, cc, loads = self.corner, self.compliant, m.sym("loads", 3)
+        x0 = c.design_pose()
+        lam0, f0 = cc.static_forces(x0, c.design_coordinate, 0.0, self._power(x0, 0.0, loads))
+        return m.Function("static_bushing_forces", [self.hp, loads], [lam0, f0])
+
+    def compliant_corner(self, u, roll, loads, preload):
+        """One compliant corner at its unknowns u = (x, L, q, lam) on the ground rolled by ``roll``
+        under ``loads`` (as :attr:`corner_loads`): (its rows, the CORNER values).
+
+        Rows: closure, pose, bushings (:meth:`CompliantCorner.loaded_equations`) and the contact
+        point on the ground. ``q_work_N`` is the rack's holding force -J_s^T lam; ``q_moment_N``
+        the moment about the steering axis of the displaced corner over its track-rod lever arm,
+        which statics makes equal (the bushings are translational: none carries a moment about
+        the axis).
+        """
+        cc, n_q = self.compliant, self.compliant.n_q
+        x, length, q, lam = u[0:POSE_SIZE], u[POSE_SIZE], u[STATE_SIZE:STATE_SIZE + n_q], u[STATE_SIZE + n_q:]
+        eq = cc.loaded_equations(x, length, q, lam, 0.0, self._power(x, roll, loads), preload)
+        ground = self.ground_residual(x, roll)
+        rows = m.vertcat(eq["closure"], eq["pose"], eq["bushings"], ground)
+        d = cc.displaced(q)
+        contact, force, moment = self._tyre_loads(x, roll, loads)
+        lower, upper = d.steering_axis(x)
+        axis = m.unit(upper - lower)
+        m_axis = m.dot(axis, m.cross(contact - lower, force) + moment)
+        outer = d.outer_track_rod(x)
+        rod = m.unit(outer - d.inner_track_rod(0))
+        xs, ss = m.sym("xs", POSE_SIZE), m.sym("ss")
+        closure = d.residual(xs, length, ss)
+        x_s = -m.solve(m.jacobian(closure, xs), m.jacobian(closure, ss))
+        x_s = m.substitute(x_s, m.vertcat(xs, ss), m.vertcat(x, 0))
+        omega = angular_velocity(pose_quaternion(x), pose_quaternion(x_s))
+        c = self.corner
+        values = {
+            "q_work_N": eq["rack_force"],
+            "q_moment_N": m_axis * rod[1] / m.dot(rod, m.cross(axis, outer - lower)),
+            "steer_rate_rad_per_m": omega[2],
+            "travel_m": c.wheel_centre(x)[2] - c.points[c.WHEEL_CENTRE][2],
+            "residual": m.norm_inf(rows),
+        }  # fmt: skip
+        return rows, values
+
     def corner_values(self, hp, y, roll, loads) -> dict:
         """:attr:`corner_loads` called by name: a dict of the CORNER outputs."""
         return self.corner_loads.call({"hp": hp, "y": y, "roll": roll, "loads": loads})
@@ -231,6 +316,12 @@ class AxleGraph:
     def slip_solver(self):
         """(residual, rootfinder) of the load case's slip angle (:meth:`LoadCase.slip_solver`)."""
         return self.load_case.slip_solver(self)
+
+    @cached_property
+    def compliant_solver_functions(self):
+        """(residual, rootfinder, values) of the axle with compliant corners
+        (:meth:`~suspopt.loadcases.steady_turn.AxleSteadyTurn.compliant_solver`)."""
+        return self.load_case.compliant_solver(self)
 
     @cached_property
     def point(self):

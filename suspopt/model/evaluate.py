@@ -19,9 +19,12 @@ __all__ = ["Result", "dense_curve", "engine_for", "evaluate", "performance_funct
 
 
 def bushing_notes(problem) -> list[str]:
-    """The problem's bushings, where it has some: only ``suspopt kc`` reads them so far."""
+    """The problem's bushings, where it has some: how the load case uses them."""
     if not getattr(problem, "bushings", ()):
         return []
+    if problem.load_case.kind == "axle":
+        return ["bushings: the corners are compliant; their deflections are measured from the static "
+                "state at ay = 0 (docs/model.md §12.5)"]  # fmt: skip
     return ["bushings: the load case uses the rigid corner (the bushings are read by `suspopt kc`, the "
             "K&C rig, only so far)"]  # fmt: skip
 
