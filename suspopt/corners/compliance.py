@@ -32,6 +32,7 @@ import math
 from dataclasses import dataclass, replace
 
 from suspopt.core import maths as m
+from suspopt.core.validate import check_keys, finite
 from suspopt.errors import ProblemError
 
 # body-side joints a bushing may sit in, per corner type, and what each is
@@ -57,6 +58,7 @@ PIVOTS = {
     "mcpherson": (("h1", "h2"),),
     "double_wishbone": (("lower_front_pivot", "lower_rear_pivot"), ("upper_front_pivot", "upper_rear_pivot")),
 }
+BUSHING_KEYS = {"radial_N_per_mm", "axial_N_per_mm", "axis"}
 LOAD_SIZE = 9  # force at the contact point (3) [N], force at the wheel centre (3) [N], moment (3) [N m]
 FORCE_SCALE_N = 1e3  # the force equations are written in kN so that every residual is of order 1e-3
 
@@ -108,6 +110,44 @@ def check_bushings(bushings, suspension: str, label: str) -> None:
                 f"bushings.{b.joint}.axis: a wishbone pivot's axis is the pivot axis; leave it out"
             )
         seen.add(b.joint)
+
+
+def bushings_from_toml(table, iso8855: bool, where: str = "bushings") -> tuple:
+    """The tables ``[WHERE.JOINT]`` as :class:`Bushing` s (axes in suspopt's frame); every message
+    names its key under ``where`` (``bushings``, or ``rear.bushings`` for a whole car's rear)."""
+    prefix = where[: -len("bushings")]
+    if not isinstance(table, dict):
+        raise ProblemError(f"{where}: expected tables [{where}.JOINT]")
+    out = []
+    for joint, spec in table.items():
+        if not isinstance(spec, dict):
+            raise ProblemError(f"{where}.{joint}: expected a table [{where}.{joint}]")
+        check_keys(spec, BUSHING_KEYS, f"{where}.{joint}")
+        for req in ("radial_N_per_mm", "axial_N_per_mm"):
+            if req not in spec:
+                raise ProblemError(f"{where}.{joint}.{req}: missing")
+        axis = spec.get("axis")
+        if axis is not None:
+            if not isinstance(axis, list) or len(axis) != 3:
+                raise ProblemError(f"{where}.{joint}.axis: expected [x, y, z], got {axis!r}")
+            axis = tuple(finite(f"{where}.{joint}.axis[{c}]", v) for c, v in zip("xyz", axis, strict=True))
+            axis = (-axis[0], -axis[1], axis[2]) if iso8855 else axis
+        try:
+            out.append(Bushing(str(joint), spec["radial_N_per_mm"], spec["axial_N_per_mm"], axis))
+        except ProblemError as exc:  # Bushing names its keys bushings.JOINT.KEY
+            raise ProblemError(f"{prefix}{exc}") from None
+    return tuple(out)
+
+
+def bushings_to_toml(bushings, where: str = "bushings") -> list[str]:
+    """The ``[WHERE.JOINT]`` tables of ``bushings`` (suspopt's frame), each after an empty line."""
+    lines = []
+    for b in bushings:
+        lines += ["", f"[{where}.{b.joint}]", f"radial_N_per_mm = {float(b.radial_N_per_mm)!r}",
+                  f"axial_N_per_mm = {float(b.axial_N_per_mm)!r}"]  # fmt: skip
+        if b.axis is not None:
+            lines.append(f"axis = [{', '.join(repr(float(c)) for c in b.axis)}]")
+    return lines
 
 
 def _pair_of(joint: str, kind: str) -> tuple:

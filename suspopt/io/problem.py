@@ -19,7 +19,7 @@ from pathlib import Path
 
 from suspopt import corners, loadcases, tyres
 from suspopt.core.validate import check_keys, finite, pair
-from suspopt.corners.compliance import Bushing, check_bushings
+from suspopt.corners.compliance import bushings_from_toml, bushings_to_toml, check_bushings
 from suspopt.corners.hardpoints import apply_offsets
 from suspopt.corners.mechanism import check_mechanism
 from suspopt.errors import ProblemError
@@ -238,7 +238,6 @@ _SCHEMA = {
 }  # fmt: skip
 _TABLES = ("problem", "suspension", "vehicle", "hardpoints", "wheel", "tyre", "load_case", "performance",
            "bushings")  # fmt: skip
-BUSHING_KEYS = {"radial_N_per_mm", "axial_N_per_mm", "axis"}
 _CAR_TABLES = ("front", "rear")  # read by a whole-car load case only (its TABLES)
 # keys of the axle's [vehicle] that a whole car does not take, and why
 _NOT_CAR_KEYS = {
@@ -294,25 +293,7 @@ def _table(doc: dict, key: str, allowed=None, required=()) -> dict:
 
 def _bushings(doc: dict, iso8855: bool) -> tuple:
     """The optional [bushings.JOINT] tables as :class:`Bushing` s (axes in suspopt's frame)."""
-    table = doc.get("bushings", {})
-    if not isinstance(table, dict):
-        raise ProblemError("bushings: expected tables [bushings.JOINT]")
-    out = []
-    for joint, spec in table.items():
-        if not isinstance(spec, dict):
-            raise ProblemError(f"bushings.{joint}: expected a table [bushings.{joint}]")
-        check_keys(spec, BUSHING_KEYS, f"bushings.{joint}")
-        for req in ("radial_N_per_mm", "axial_N_per_mm"):
-            if req not in spec:
-                raise ProblemError(f"bushings.{joint}.{req}: missing")
-        axis = spec.get("axis")
-        if axis is not None:
-            if not isinstance(axis, list) or len(axis) != 3:
-                raise ProblemError(f"bushings.{joint}.axis: expected [x, y, z], got {axis!r}")
-            axis = tuple(finite(f"bushings.{joint}.axis[{c}]", v) for c, v in zip("xyz", axis, strict=True))
-            axis = (-axis[0], -axis[1], axis[2]) if iso8855 else axis
-        out.append(Bushing(str(joint), spec["radial_N_per_mm"], spec["axial_N_per_mm"], axis))
-    return tuple(out)
+    return bushings_from_toml(doc.get("bushings", {}), iso8855)
 
 
 def _check_type_of_points(hardpoints, suspension: str, named: bool) -> None:
@@ -475,11 +456,7 @@ def problem_to_toml(problem: Problem, comment: str = "") -> str:
     lines += problem.tyre.to_toml()
     if problem.steering is not None:
         lines += ["", *problem.steering.to_toml()]
-    for b in problem.bushings:
-        lines += ["", f"[bushings.{b.joint}]", f"radial_N_per_mm = {num(b.radial_N_per_mm)}",
-                  f"axial_N_per_mm = {num(b.axial_N_per_mm)}"]  # fmt: skip
-        if b.axis is not None:
-            lines.append(f"axis = [{', '.join(num(c) for c in b.axis)}]")
+    lines += bushings_to_toml(problem.bushings)
     perf = problem.performance
     lines += [
         "",

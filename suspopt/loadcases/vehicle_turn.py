@@ -19,6 +19,7 @@ import numpy as np
 
 from suspopt import corners, tyres
 from suspopt.core.validate import check_keys, finite
+from suspopt.corners.compliance import bushings_from_toml, bushings_to_toml
 from suspopt.corners.mechanism import check_mechanism
 from suspopt.errors import ProblemError
 from suspopt.loadcases.base import LoadCase
@@ -30,6 +31,7 @@ SPRING_KEYS = frozenset(
 )
 REAR_KEYS = SPRING_KEYS | {
     "type", "hardpoints", "tyre", "loaded_radius_mm", "steered", "static_camber_deg", "static_toe_deg",
+    "bushings",
 }  # fmt: skip
 
 
@@ -107,7 +109,8 @@ def rear_points_mm(table, suspension: str, iso8855: bool = False) -> tuple:
 
 
 def rear_axle_from_toml(table, source: str = "<memory>", iso8855: bool = False) -> RearAxle:
-    """The rear corner of ``[rear]``: its type, points, tyre, loaded radius, springs and bar."""
+    """The rear corner of ``[rear]``: its type, points, tyre, loaded radius, springs, bar and
+    bushings (``[rear.bushings.JOINT]``, as the front's ``[bushings.JOINT]``)."""
     table = _table(table, "rear", REAR_KEYS)
     for key, what in (
         ("type", 'the corner type, e.g. "double_wishbone"'),
@@ -148,6 +151,7 @@ def rear_axle_from_toml(table, source: str = "<memory>", iso8855: bool = False) 
         loaded_radius_mm=finite("rear.loaded_radius_mm", table["loaded_radius_mm"]),
         setup=axle_setup_from_toml(table, "rear"),
         **{k: finite(f"rear.{k}", v, low=-10, high=10) for k, v in angles.items()},
+        bushings=bushings_from_toml(table.get("bushings", {}), iso8855, "rear.bushings"),
     )
 
 
@@ -168,7 +172,7 @@ def rear_axle_to_toml(rear: RearAxle) -> list[str]:
     lines += [f"{h} = [{', '.join(_num(c) for c in p)}]" for h, p in rear.hardpoints_mm]
     # the tyre writes its [tyre...] tables; under the rear they are [rear.tyre...]
     lines += [f"[rear.{line[1:]}" if line.startswith("[tyre") else line for line in rear.tyre.to_toml()]
-    return lines
+    return lines + bushings_to_toml(rear.bushings, "rear.bushings")
 
 
 @dataclass(frozen=True)

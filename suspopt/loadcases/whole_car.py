@@ -18,7 +18,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
+from suspopt import corners
 from suspopt.core.validate import finite
+from suspopt.corners.compliance import check_bushings
 from suspopt.errors import ProblemError
 from suspopt.loadcases.steering import Steering as Steering  # [steering], shared with the front axle
 
@@ -103,7 +105,9 @@ class AxleSetup:
 class RearAxle:
     """The rear corner (left; the right is its mirror image), its tyre, its loaded radius and its
     springs and bar. ``steered = false``: its inner track-rod point is fixed to the body (a toe
-    link). ``hardpoints_mm`` is a tuple of ``(name, (x, y, z))`` pairs, in the problem's frame."""
+    link). ``hardpoints_mm`` is a tuple of ``(name, (x, y, z))`` pairs, in the problem's frame.
+    ``bushings``: the rear corner's :class:`~suspopt.corners.compliance.Bushing` s
+    (``[rear.bushings.JOINT]``, docs/model.md §12.6); none: the rigid corner."""
 
     suspension: str
     hardpoints_mm: tuple
@@ -112,9 +116,14 @@ class RearAxle:
     setup: AxleSetup
     static_camber_deg: float = 0.0
     static_toe_deg: float = 0.0
+    bushings: tuple = ()
 
     def __post_init__(self):
         finite("rear.loaded_radius_mm", self.loaded_radius_mm, low=50, high=1000)
+        try:
+            check_bushings(self.bushings, self.suspension, corners.get(self.suspension, "rear.type").label)
+        except ProblemError as exc:  # check_bushings names its keys bushings.JOINT
+            raise ProblemError(f"rear.{exc}") from None
 
     @property
     def points_mm(self) -> dict:
