@@ -32,7 +32,15 @@ import numpy as np
 
 from suspopt import corners
 from suspopt.core import maths as m
-from suspopt.corners.base import POSE_SIZE, STATE_SIZE, angular_velocity, pose_origin, pose_quaternion
+from suspopt.corners.base import (
+    POSE_SIZE,
+    STATE_SIZE,
+    angular_velocity,
+    material_velocity,
+    pose_origin,
+    pose_quaternion,
+)
+from suspopt.corners.compliance import CompliantCorner
 
 log = logging.getLogger("suspopt")
 G = 9.81  # [m/s²], as the axle load case
@@ -55,9 +63,10 @@ FOLD_JUMP = 0.5
 WHEELS = ("fl", "fr", "rl", "rr")
 MIRROR = (1.0, -1.0, 1.0)
 _DEG = 180.0 / math.pi
-# unknowns: body (5), then the four states, then the four loads [kN]
+# unknowns: body (5), then the four states, then the four loads [kN]; a state is (pose, held
+# coordinate), and for a corner in bushings also its deflections [m] and joint forces [kN]
+# (:attr:`VehicleGraph.n_unknowns`: 41 for a rigid car)
 BODY = ("heave_m", "roll_rad", "pitch_rad", "rack_m", "beta_rad")
-N_UNKNOWNS = len(BODY) + 4 * STATE_SIZE + 4
 PER_WHEEL = ("fz_N", "fy_N", "mz_Nm", "slip_deg", "steer_deg", "camber_deg", "travel_mm",
              "contact_x_mm", "contact_y_mm", "contact_z_mm", "q_N")  # fmt: skip
 OUTPUTS = (
@@ -70,9 +79,6 @@ OUT = m.Layout(*OUTPUTS)
 # the outputs whose rates the driver reads: the on-centre performance, the rack force's maximum
 RATES = m.Layout("sw_angle_deg", "mean_front_steer_deg", "roll_deg", "rack_force_N")
 _RACK = RATES.index("rack_force_N")
-_E_AY = np.eye(N_UNKNOWNS + 1)[-1]  # the family e.w = ay: the curve along ay
-_W = N_UNKNOWNS + 1  # w = (z, ay)
-_OUT_END = _W + len(OUT)  # where OUT ends in the column of :attr:`VehicleGraph._arc`
 
 
 def _mirror(v):
@@ -95,6 +101,12 @@ class _Axle:
     free_length_m: object  # None until the design preload sets it [m]
     design_contact: object  # the left contact point at design, ground z up [m]
     bar_N_per_m: object  # the bar's rate at the wheels k_w [N/m]
+    compliant: CompliantCorner | None = None  # the corner in its bushings; None: rigid
+
+    @property
+    def state_size(self) -> int:
+        """(pose, L), and with bushings their deflections and one joint force per closure row."""
+        return STATE_SIZE + (self.compliant.n_q + POSE_SIZE if self.compliant else 0)
 
     @property
     def track_m(self):
@@ -145,13 +157,16 @@ class VehicleGraph:
     ``front_suspension``: the front corner's type name; ``front_tyre`` and the front's static
     camber and toe [deg] (its loaded radius is ``car.loaded_radius_mm``); ``rear`` a
     :class:`~suspopt.loadcases.whole_car.RearAxle`; ``car`` a :class:`Car`; ``front_setup`` an
-    :class:`AxleSetup`; ``steering`` a :class:`Steering`. With ``compiled`` the numeric driver
+    :class:`AxleSetup`; ``steering`` a :class:`Steering`; ``front_bushings`` the front corner's
+    :class:`~suspopt.corners.compliance.Bushing` s (the rear's are ``rear.bushings``): a corner with
+    bushings is compliant (docs/model.md §12.6). With ``compiled`` the numeric driver
     (:meth:`solve`) runs its two functions compiled to C, cached as the axle's graphs are (the
     first build on a machine takes about a minute); the symbolic functions stay symbolic.
     """
 
     def __init__(self, front_suspension, front_tyre, car, front_setup, rear, steering,
-                 front_static_camber_deg=0.0, front_static_toe_deg=0.0, compiled: bool = False):  # fmt: skip
+                 front_static_camber_deg=0.0, front_static_toe_deg=0.0, compiled: bool = False,
+                 front_bushings=()):  # fmt: skip
         from suspopt.corners.hardpoints import flat_m
 
         self.compiled = compiled
@@ -170,14 +185,25 @@ class VehicleGraph:
         back = rear_kind.build(rear_hp, rear.loaded_radius_mm * 1e-3, math.radians(rear.static_camber_deg),
                                math.radians(rear.static_toe_deg), outboard=-1.0)  # fmt: skip
         self.axles = {}
-        for name, c, tyre, setup, rack in (("front", front, front_tyre, front_setup, True),
-                                           ("rear", back, rear.tyre, rear.setup, False)):  # fmt: skip
+        for name, c, tyre, setup, rack, bushings in (
+            ("front", front, front_tyre, front_setup, True, front_bushings),
+            ("rear", back, rear.tyre, rear.setup, False, rear.bushings),
+        ):
             free = setup.spring_free_length_mm
             contact = c.contact_point(c.design_pose(), m.vertcat(0, 0, 1))
             # roll stiffness at the wheels K [N m/rad] = k_w track² (equal and opposite forces k_w dz)
             bar = setup.anti_roll_bar_Nm_per_deg * _DEG / (2 * contact[1]) ** 2
             self.axles[name] = _Axle(c, rack, tyre, setup.spring_rate_N_per_mm * 1e3,
-                                     None if free is None else free * 1e-3, contact, bar)  # fmt: skip
+                                     None if free is None else free * 1e-3, contact, bar,
+                                     CompliantCorner(c, bushings) if bushings else None)  # fmt: skip
+        # where each wheel's state starts in z, and the number of unknowns
+        sizes = [self._corner_of(w).state_size for w in WHEELS]
+        self._starts = [len(BODY) + sum(sizes[:i]) for i in range(4)]
+        self.n_unknowns = len(BODY) + sum(sizes) + 4
+        self._e_ay = np.eye(self.n_unknowns + 1)[-1]  # the family e.w = ay: the curve along ay
+        self._w = self.n_unknowns + 1  # w = (z, ay)
+        self._out_end = self._w + len(OUT)  # where OUT ends in the column of :attr:`_arc`
+        self._preload = {}  # wheel -> its bushings' forces f0 at the static design state
         # the design ground: through the front and rear design contact points (level if they agree)
         cf, cr = self.axles["front"].design_contact, self.axles["rear"].design_contact
         self.design_pitch = -m.atan((cr[2] - cf[2]) / (cr[0] - cf[0]))
@@ -199,17 +225,22 @@ class VehicleGraph:
 
         Everything is in the body frame except the corner's own functions, which see the right
         wheels in the mirror frame. ``bar_force`` is the anti-roll bar's force up on its contact
-        point [N].
+        point [N]. A compliant corner's ``closure`` is its closure, pose and bushing rows
+        (:meth:`~suspopt.corners.compliance.CompliantCorner.loaded_equations`) and its ``q`` the
+        balance of its held coordinate, spring against joint forces.
         """
         ax = self._corner_of(wheel)
-        c = ax.corner
+        c, cc = ax.corner, ax.compliant
         right = wheel[1] == "r"
         flip = _mirror if right else (lambda v: v)
         x, length = y[:POSE_SIZE], y[POSE_SIZE]
         rack = (-s if right else s) if ax.rack else 0
         n_c = flip(n)  # the ground normal the corner sees
         contact_c = c.contact_point(x, n_c)
-        closure = c.residual(x, length, rack)
+        if cc is None:
+            closure = c.residual(x, length, rack)
+        else:
+            deflection, lam = y[STATE_SIZE : STATE_SIZE + cc.n_q], 1e3 * y[STATE_SIZE + cc.n_q :]
         contact, spin = flip(contact_c), flip(c.spin_axis(x))  # body frame, spin axis outboard
         heading = m.cross(n, spin) if right else m.cross(spin, n)  # forward on the ground
         heading = m.unit(heading)
@@ -227,15 +258,27 @@ class VehicleGraph:
         force, moment = fy * lat + fz * n, mz * n
         # virtual work on L at fixed rack travel, in the corner's frame (a moment mirrors with -1)
         xs, ls = m.sym("xs", POSE_SIZE), m.sym("ls")
-        cl = c.residual(xs, ls, rack)
+        cl = c.residual(xs, ls, rack) if cc is None else cc.residual(xs, deflection, ls, rack)
         x_l = -m.solve(m.jacobian(cl, xs), m.jacobian(cl, ls))
         x_l = m.substitute(x_l, m.vertcat(xs, ls), m.vertcat(x, length))
         omega = angular_velocity(pose_quaternion(x), pose_quaternion(x_l))
         v_l = pose_origin(x_l) + m.cross(omega, contact_c - pose_origin(x))
         load_c = flip(force) + m.vertcat(0, 0, bar_force)
         moment_c = -flip(moment) if right else moment
-        q_tyre = m.dot(load_c, v_l) + m.dot(moment_c, omega)
-        q = q_tyre + ax.spring_N_per_m * (ax.free_length_m - length)
+
+        def power(xd):  # the loads' virtual power for a pose rate xd, at the wheel's material point
+            return (m.dot(load_c, material_velocity(x, xd, contact_c))
+                    + m.dot(moment_c, angular_velocity(pose_quaternion(x), pose_quaternion(xd))))  # fmt: skip
+
+        extra = {}
+        if cc is None:
+            q_tyre = m.dot(load_c, v_l) + m.dot(moment_c, omega)
+            q = q_tyre + ax.spring_N_per_m * (ax.free_length_m - length)
+        else:
+            eq = cc.loaded_equations(x, length, deflection, lam, rack, power, self._preload.get(wheel))
+            closure = m.vertcat(eq["closure"], eq["pose"], eq["bushings"])
+            q = ax.spring_N_per_m * (ax.free_length_m - length) - eq["length"]
+            extra = {"rack_force": eq["rack_force"], "deflection": deflection, "contact_c": contact_c}
         travel = c.wheel_centre(x)[2] - ax.design_wheel_z
         fwd = m.vertcat(-1, 0, 0)
         fwd = m.unit(fwd - m.dot(fwd, n) * n)
@@ -243,15 +286,17 @@ class VehicleGraph:
         return {
             "closure": closure, "ground": m.dot(n, contact - self.cog), "q": q, "force": force,
             "moment": moment, "contact": contact, "fy": fy, "mz": mz, "slip_deg": slip_deg,
-            "velocity": flip(v_l),
+            "velocity": flip(v_l), "power": power, "bar_force": bar_force,
             "steer": steer, "camber": -lean, "travel": travel, "x": x, "length": length, "rack": rack,
+            **extra,
         }  # fmt: skip
 
     def _wheels(self, z, ay):
         """The four wheels of unknowns z at ay, and the body quantities."""
         heave, roll, pitch, s, beta = (z[i] for i in range(len(BODY)))
-        states = [z[len(BODY) + STATE_SIZE * i : len(BODY) + STATE_SIZE * (i + 1)] for i in range(4)]
-        fz = [1e3 * z[len(BODY) + 4 * STATE_SIZE + i] for i in range(4)]
+        ends = [*self._starts[1:], self.n_unknowns - 4]
+        states = [z[a:b] for a, b in zip(self._starts, ends, strict=True)]
+        fz = [1e3 * z[self.n_unknowns - 4 + i] for i in range(4)]
         n = ground_normal(roll, self.design_pitch + pitch)
         fwd = m.vertcat(-1, 0, 0)
         fwd = m.unit(fwd - m.dot(fwd, n) * n)
@@ -292,42 +337,66 @@ class VehicleGraph:
 
     # -- the design preload -------------------------------------------------------------------
 
-    def _design_unknowns(self):
-        """The design state: no heave, roll, pitch, rack, body slip; static loads [kN]."""
+    def _design_unknowns(self, forces=None):
+        """The design state: no heave, roll, pitch, rack, body slip; static loads [kN]; a compliant
+        corner undeflected, its joint forces ``forces[wheel]`` [N] (none: zero)."""
         cf, cr = self.axles["front"].design_contact, self.axles["rear"].design_contact
         share_front = (cr[0] - self.cog[0]) / (cr[0] - cf[0])  # = (L - a)/L for a level design
         fz_f, fz_r = self.weight * share_front / 2, self.weight * (1 - share_front) / 2
         ys = []
         for w in WHEELS:
-            c = self._corner_of(w).corner
+            ax = self._corner_of(w)
+            c = ax.corner
             ys.append(m.vertcat(c.design_pose(), c.design_coordinate))
+            if ax.compliant is not None:
+                lam = m.DM.zeros(POSE_SIZE) if forces is None else forces[w] / 1e3
+                ys.append(m.vertcat(m.DM.zeros(ax.compliant.n_q), lam))
         return m.vertcat(0, 0, 0, 0, 0, *ys, fz_f / 1e3, fz_f / 1e3, fz_r / 1e3, fz_r / 1e3)
 
     def _design_preload(self):
-        """Free lengths of ``spring_preload = "design"``: the design is the equilibrium at ay = 0."""
-        z0 = self._design_unknowns()
+        """Free lengths of ``spring_preload = "design"``: the design is the equilibrium at ay = 0.
+
+        A compliant corner's bushings are preloaded by their forces at the static design state
+        (:meth:`~suspopt.corners.compliance.CompliantCorner.static_forces`): its deflections are
+        measured from there, and its joint forces there start the solver."""
         design = [name for name, ax in self.axles.items() if ax.free_length_m is None]
         for name in design:
             self.axles[name].free_length_m = 0.0
-        wheels, _ = self._wheels(z0, 0.0)  # at design the bar is slack
+        compliant = [w for w in WHEELS if self._corner_of(w).compliant is not None]
+        if not compliant:
+            z0 = self._design_unknowns()
+            wheels, _ = self._wheels(z0, 0.0)  # at design the bar is slack
+            balance = {w: wheels[w]["q"] for w in ("fl", "rl")}
+        else:  # the bushings' equations differentiate in the state: built on symbols, then evaluated
+            zs = m.sym("z_design", self.n_unknowns)
+            wheels, _ = self._wheels(zs, 0.0)
+            z0, forces = self._design_unknowns(), {}
+            for w in compliant:
+                q = wheels[w]
+                cc = self._corner_of(w).compliant
+                lam0, f0 = cc.static_forces(q["x"], q["length"], q["rack"], q["power"])
+                forces[w], self._preload[w] = m.substitute(lam0, zs, z0), m.substitute(f0, zs, z0)
+            z0 = self._design_unknowns(forces)  # the held coordinates' balance reads the joint forces
+            balance = {w: m.substitute(wheels[w]["q"], zs, z0) for w in ("fl", "rl")}
         for name in design:
             ax = self.axles[name]
             # q = q_tyre + k (L_free - L) = 0; evaluated with L_free = 0 it is q_tyre - k L
-            ax.free_length_m = -wheels["fl" if name == "front" else "rl"]["q"] / ax.spring_N_per_m
+            ax.free_length_m = -balance["fl" if name == "front" else "rl"] / ax.spring_N_per_m
         self.design_guess = m.Function("vehicle_design_guess", [self.hp], [z0])
 
     # -- symbolic functions -------------------------------------------------------------------
 
     @cached_property
     def _symbols(self):
-        z, ay = m.sym("z", N_UNKNOWNS), m.sym("ay")
+        z, ay = m.sym("z", self.n_unknowns), m.sym("ay")
         wheels, body = self._wheels(z, ay)
         res, force = self._residual(wheels, body, ay)
         return z, ay, wheels, body, res, force
 
     @cached_property
     def residual(self):
-        """(z, ay, hp) -> the 41 scaled residuals (lengths in m, forces over m g)."""
+        """(z, ay, hp) -> the scaled residuals (lengths in m, forces over m g or in kN; 41 for a
+        rigid car)."""
         z, ay, _, _, res, _ = self._symbols
         return m.Function("vehicle_residual", [z, ay, self.hp], [res], ["z", "ay", "hp"], ["r"])
 
@@ -337,7 +406,7 @@ class VehicleGraph:
         z, ay, _, _, res, _ = self._symbols
         g = m.Function("vehicle_g", [z, m.vertcat(ay, self.hp)], [res])
         rf = m.rootfinder("vehicle", g, tol=TOL, max_iter=MAX_ITER)
-        z0, ayx, hpx = m.msym("z0", N_UNKNOWNS), m.msym("ay"), m.msym("hp", self.n_hp)
+        z0, ayx, hpx = m.msym("z0", self.n_unknowns), m.msym("ay"), m.msym("hp", self.n_hp)
         return m.Function("vehicle_solve", [z0, ayx, hpx], [rf(z0, m.vertcat(ayx, hpx))])
 
     def _roll_centre_height(self, left, right, body):
@@ -412,8 +481,12 @@ class VehicleGraph:
         return angular_velocity(pose_quaternion(c.design_pose()), pose_quaternion(y_s[:POSE_SIZE]))[2]
 
     def _rack_work(self, wheels):
-        """Q_s: virtual work of the front tyres' loads per unit rack travel, at fixed L [N]."""
+        """Q_s: virtual work of the front tyres' loads per unit rack travel, at fixed L [N]; of a
+        compliant front, the joint forces' -J_s^T lam less the bar's share (it is not a tyre load)."""
         c = self.axles["front"].corner
+        if self.axles["front"].compliant is not None:
+            return sum(sign * (wheels[w]["rack_force"] - self._bar_rack_work(wheels[w]))
+                       for w, sign in (("fl", 1.0), ("fr", -1.0)))  # fmt: skip
         total = 0
         for w, sign in (("fl", 1.0), ("fr", -1.0)):
             q = wheels[w]
@@ -431,6 +504,16 @@ class VehicleGraph:
             total = total + sign * work
         return total
 
+    def _bar_rack_work(self, q):
+        """The anti-roll bar's work per unit rack travel on a compliant front wheel q, its held
+        coordinate and deflections fixed: the part of -J_s^T lam that is not the tyre's [N]."""
+        cc = self.axles["front"].compliant
+        xs, ss = m.sym("xs", POSE_SIZE), m.sym("ss")
+        cl = cc.residual(xs, q["deflection"], q["length"], ss)
+        x_s = -m.solve(m.jacobian(cl, xs), m.jacobian(cl, ss))
+        x_s = m.substitute(x_s, m.vertcat(xs, ss), m.vertcat(q["x"], q["rack"]))
+        return q["bar_force"] * material_velocity(q["x"], x_s, q["contact_c"])[2]
+
     # -- the numeric driver -------------------------------------------------------------------
 
     @cached_property
@@ -447,21 +530,22 @@ class VehicleGraph:
         Compiled to C when the graph is (``compiled``)."""
         z, ay, res, out = self._outputs()
         w = m.vertcat(z, ay)
-        e, p = m.sym("e", N_UNKNOWNS + 1), m.sym("p")
+        e, p = m.sym("e", self.n_unknowns + 1), m.sym("p")
         g = m.vertcat(res, m.dot(e, w) - p)
         g_fn = m.Function("vehicle_arc_g", [w, m.vertcat(e, p, self.hp)], [g])
         rates = m.vertcat(*[out[OUT.index(k)] for k in RATES])
         at = m.Function("vehicle_arc_at", [w, e, p, self.hp],
                         [out, m.norm_inf(res), m.jacobian(g, w), m.jacobian(rates, w)])  # fmt: skip
-        x = m.msym("x", 2 * _W + 1 + self.n_hp)
-        w0, ex, px, hpx = x[:_W], x[_W : 2 * _W], x[2 * _W], x[2 * _W + 1 :]
+        nw = self._w
+        x = m.msym("x", 2 * nw + 1 + self.n_hp)
+        w0, ex, px, hpx = x[:nw], x[nw : 2 * nw], x[2 * nw], x[2 * nw + 1 :]
         fns = []
         for name, iterations in (("vehicle_arc", MAX_ITER), ("vehicle_fold", FOLD_NEWTON_ITER)):
             rf = m.rootfinder(name, g_fn, tol=TOL, max_iter=iterations)
             wx = rf(w0, m.vertcat(ex, px, hpx))
             out_x, res_x, jac_g, jac_rates = at(wx, ex, px, hpx)
             # the tangent by a numeric sparse QR (a symbolic solve of this matrix costs more than Newton)
-            dw = m.solve(jac_g, m.vertcat(*[0.0] * N_UNKNOWNS, 1.0), "qr")
+            dw = m.solve(jac_g, m.vertcat(*[0.0] * self.n_unknowns, 1.0), "qr")
             fns.append(m.Function(f"{name}_solve", [x], [m.vertcat(wx, out_x, res_x, dw, jac_rates @ dw)]))
         if self.compiled:
             from suspopt.model.engine import cache_dir
@@ -489,17 +573,18 @@ class VehicleGraph:
 
     def _solve(self, w0, e, p, hp, fold: bool = False) -> _Point:
         x, y, evaluate, _ = self._buffers()[fold]
-        x[:_W], x[_W : 2 * _W], x[2 * _W], x[2 * _W + 1 :] = w0, e, p, hp
+        nw, end = self._w, self._out_end
+        x[:nw], x[nw : 2 * nw], x[2 * nw], x[2 * nw + 1 :] = w0, e, p, hp
         evaluate()
         col = y.copy()
-        w, out, res = col[:_W], col[_W:_OUT_END], float(col[_OUT_END])
-        dw, dout = col[_OUT_END + 1 : _OUT_END + 1 + _W], col[_OUT_END + 1 + _W :]
+        w, out, res = col[:nw], col[nw:end], float(col[end])
+        dw, dout = col[end + 1 : end + 1 + nw], col[end + 1 + nw :]
         ok = bool(np.all(np.isfinite(w)) and np.isfinite(res) and res <= ACCEPT)
         return _Point(w[:-1], float(w[-1]), out, res, ok, dw, dout)
 
     def _at(self, z0, ay, hp) -> _Point:
         """Newton at ay from z0; the point's tangent is along ay (dz/day, 1)."""
-        return self._solve(np.append(z0, ay), _E_AY, ay, hp)
+        return self._solve(np.append(z0, ay), self._e_ay, ay, hp)
 
     def _step(self, prev: _Point, ay, hp) -> _Point:
         """Solve at ay from the point prev (solved along ay): tangent predictor first, then plain."""
@@ -816,7 +901,7 @@ def graph_for(problem) -> VehicleGraph:
         case = problem.load_case
         _GRAPHS[key] = VehicleGraph(
             problem.suspension, problem.tyre, problem.vehicle, case.front, case.rear, case.steering,
-            problem.static_camber_deg, problem.static_toe_deg, compiled=True,
+            problem.static_camber_deg, problem.static_toe_deg, compiled=True, front_bushings=problem.bushings,
         )  # fmt: skip
         _GRAPHS[key]._arc, _GRAPHS[key].design_rates  # built here, so that threads may share the graph
     return _GRAPHS[key]
