@@ -237,7 +237,7 @@ def _evaluate_vehicle(problem, config, offsets: dict, convention: str) -> Result
         offsets=offsets,
         convention=convention,
         centring=out.centring,
-        notes=factor_notes(problem.suspension) + bushing_notes(problem) + out.notes,
+        notes=factor_notes(problem.suspension) + out.notes,  # the whole car's corners take their bushings
     )
 
 
