@@ -12,7 +12,9 @@ state y = (pose, held coordinate L) and each wheel's vertical load Fz. Equations
 its closure (7), its contact point on the ground (1), the equilibrium of its held coordinate (1):
 the virtual work of its tyre loads, spring and anti-roll bar per unit dL at fixed rack travel;
 for the car (5): the tyre forces normal to G's velocity sum to m ay, their normal components to
-m g, and their moments about G vanish. The equations are in docs/model.md ("Whole car").
+m g, and their moments about G vanish. The equations are in docs/model.md ("Whole car"). A corner
+in bushings adds its deflections and joint forces to its state and its equilibrium to its rows
+(:class:`~suspopt.corners.compliance.CompliantCorner`, docs/model.md §12.6).
 
 :class:`VehicleGraph` builds the symbolic residual (the front hardpoints an input, so derivatives
 reach the design) and a numeric driver, :meth:`VehicleGraph.solve`, which continues the solution
