@@ -122,5 +122,5 @@ def test_evaluate_says_the_corners_are_compliant():
     bushed = suspopt.evaluate(suspopt.load_problem(BUSHED))
     rigid = suspopt.evaluate(suspopt.load_problem())
     assert bushed.performance["max_rack_force_N"] != rigid.performance["max_rack_force_N"]
-    assert any(n.startswith("bushings: the corners are compliant") for n in bushed.notes)
+    assert any(n.startswith("bushings: the corners in bushings are compliant") for n in bushed.notes)
     assert not any(n.startswith("bushings") for n in rigid.notes)

@@ -19,14 +19,13 @@ __all__ = ["Result", "dense_curve", "engine_for", "evaluate", "performance_funct
 
 
 def bushing_notes(problem) -> list[str]:
-    """The problem's bushings, where it has some: how the load case uses them."""
-    if not getattr(problem, "bushings", ()):
+    """The problem's bushings, where it has some (front or rear): how the load case takes them."""
+    rear = getattr(getattr(problem.load_case, "rear", None), "bushings", ())
+    if not (getattr(problem, "bushings", ()) or rear):
         return []
-    if problem.load_case.kind == "axle":
-        return ["bushings: the corners are compliant; their deflections are measured from the static "
-                "state at ay = 0 (docs/model.md §12.5)"]  # fmt: skip
-    return ["bushings: the load case uses the rigid corner (the bushings are read by `suspopt kc`, the "
-            "K&C rig, only so far)"]  # fmt: skip
+    section = "12.6" if problem.load_case.kind == "axle" else "12.7"
+    return [f"bushings: the corners in bushings are compliant, their deflections measured from the static "
+            f"state at ay = 0 (docs/model.md §{section})"]  # fmt: skip
 
 
 def factor_notes(suspension: str) -> list[str]:
