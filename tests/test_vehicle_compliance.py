@@ -1,4 +1,4 @@
-"""The whole car with its corners in bushings (docs/model.md §12.6): the rigid limit, the static
+"""The whole car with its corners in bushings (docs/model.md §12.7): the rigid limit, the static
 state, the balances and the compliance steer against the K&C rig.
 
 The car is problems/thesis_vehicle.toml with the front bushings of
@@ -318,3 +318,35 @@ def test_rear_toe_link_compliance_steer(problem, hp, stiff_rigid):
 def _rate(g, curve, hp, key):
     _, dout = g.tangent(curve.states[0], 0.0, hp)
     return OUT.unpack(m.to_numpy(dout).ravel())[key]
+
+
+def uncommented_example(text: str) -> str:
+    """The car file with its commented example bushings (the block from ``# [bushings.h1]`` on) live."""
+    start = text.index("# [bushings.h1]")
+    lines = [line[2:] if line.startswith("# ") else ("" if line == "#" else line)
+             for line in text[start:].splitlines()]  # fmt: skip
+    return text[:start] + "\n".join(lines) + "\n"
+
+
+def test_the_car_file_example_bushings_solve(bushings):
+    """problems/thesis_vehicle.toml carries example bushings as a commented block: made live they
+    are the front corner's of thesis_mcpherson_bushings.toml and five rear ones, and the car solves
+    with them, its rear steering out of the turn more than the rigid car's (the rig's negative
+    lateral-force steer of the rear, the comment's compliance oversteer)."""
+    doc = tomllib.loads(uncommented_example(CAR.read_text()))
+    live = problem_from_dict(doc, "thesis_vehicle.toml (example bushings)")
+    assert live.bushings == bushings
+    rear = live.load_case.rear.bushings
+    assert [b.joint for b in rear] == ["lower_front_pivot", "lower_rear_pivot", "upper_front_pivot",
+                                       "upper_rear_pivot", "inner_track_rod"]  # fmt: skip
+    corner = rear_corner_problem(live)
+    rear_rig, rear_hp = KCRig(replace(corner, bushings=rear)), flat_m(corner.hardpoints_mm)
+    toe = [rear_rig.pose(rear_hp, np.array([0, f, 0, 0, 0, 0, 0, 0, 0]))[0]["toe_deg"] for f in (-1e3, 1e3)]
+    assert toe[1] - toe[0] < 0  # toe-out under the outer wheel's inboard force
+    hp = flat_m(live.hardpoints_mm)
+    grid = np.array([0.0, 2.0, 4.0])
+    rigid = graph(live).solve(hp, grid, grip=False)
+    soft = graph(live, live.bushings, rear).solve(hp, grid, grip=False)
+    assert soft.converged.all()
+    steer = [c.columns["mean_rear_steer_deg"][-1] for c in (rigid, soft)]
+    assert steer[1] < steer[0]
