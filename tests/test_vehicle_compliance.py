@@ -350,3 +350,27 @@ def test_the_car_file_example_bushings_solve(bushings):
     assert soft.converged.all()
     steer = [c.columns["mean_rear_steer_deg"][-1] for c in (rigid, soft)]
     assert steer[1] < steer[0]
+
+
+def test_suspopt_kc_puts_the_rear_corner_on_the_rig(tmp_path, capsys):
+    """`suspopt kc --axle rear` tests the whole car's rear corner in its [rear.bushings.JOINT]: the
+    values are those of the rig built on the rear corner as a problem of its own."""
+    import pandas as pd
+
+    from suspopt.cli import main
+
+    live = tmp_path / "car.toml"
+    live.write_text(uncommented_example(CAR.read_text()))
+    out = tmp_path / "kc"
+    assert main(["kc", str(live), "--axle", "rear", "--out", str(out), "--points", "3"]) == 0
+    values = dict(pd.read_csv(out / "kc_values.csv").itertuples(index=False))
+    problem = load_problem(live)
+    corner = rear_corner_problem(problem)
+    rig, hp = KCRig(replace(corner, bushings=problem.load_case.rear.bushings)), flat_m(corner.hardpoints_mm)
+    plus, minus = (rig.pose(hp, np.array([0, f, 0, 0, 0, 0, 0, 0, 0]))[0]["toe_deg"] for f in (2e3, -2e3))
+    assert values["lateral_steer_deg_per_kN"] == pytest.approx((plus - minus) / 4.0, rel=1e-9)
+    capsys.readouterr()
+    assert main(["kc", str(CAR), "--axle", "rear", "--out", str(out)]) == 2
+    assert "no [rear.bushings.JOINT] tables" in capsys.readouterr().err
+    assert main(["kc", str(live), "--axle", "rear", "--offset", "h3_dz_mm=1", "--out", str(out)]) == 2
+    assert "--offset: the rear corner's hardpoints are not design variables" in capsys.readouterr().err

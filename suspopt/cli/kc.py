@@ -26,6 +26,9 @@ def add_parser(subparsers):
                    help="longitudinal force amplitude at the contact point and at the wheel centre [N], "
                         f"in (0, {MAX_FORCE_N:g}]")
     p.add_argument("--points", type=int, default=21, help="points per test from -P to +P, 3..201")
+    p.add_argument("--axle", choices=("front", "rear"), default="front",
+                   help="the corner on the rig: the front (default) or, of a whole-car problem, the rear "
+                        "with its [rear.bushings.JOINT] (its toe link's inner joint fixed; no --offset)")
     p.add_argument("--out", default="results/kc", metavar="DIR",
                    help="output directory for kc.csv, kc_values.csv and the two figures")
     p.add_argument("--json", action="store_true", help="print the rig's values as JSON")
@@ -56,8 +59,19 @@ def run(args) -> int:
     if not 3 <= args.points <= 201:
         raise ProblemError(f"--points: must be in 3..201, got {args.points}")
     problem = load_problem(args.problem)
+    tables = "[bushings.JOINT]"
+    if args.axle == "rear":
+        from dataclasses import replace
+
+        from suspopt.io.problem import rear_corner_problem
+
+        if args.offset:
+            raise ProblemError("--offset: the rear corner's hardpoints are not design variables; leave it "
+                               "out with --axle rear")  # fmt: skip
+        problem = replace(rear_corner_problem(problem), bushings=problem.load_case.rear.bushings)
+        tables = "[rear.bushings.JOINT]"
     if not problem.bushings:
-        raise ProblemError(f"{problem.source}: no [bushings.JOINT] tables: a rigid corner on a rig held at "
+        raise ProblemError(f"{problem.source}: no {tables} tables: a rigid corner on a rig held at "
                            "its body does not move (see problems/thesis_mcpherson_bushings.toml)")
     config = offset_problem(problem, args.offset)
     out = output_dir(args.out, "--out")
