@@ -67,11 +67,10 @@ def test_the_change_goes_as_the_compliance(problem):
     """The change of every curve value from the rigid one is first order in 1/k: at ten and a
     hundred times the rates the change times the factor is the same (to the 3 % the second-order
     terms leave at ten times), and it is not zero."""
-    hp = flat_m(problem.hardpoints_mm)
     variants = (replace(problem, bushings=()), scaled(problem, 10), scaled(problem, 100))
-    graphs = [AxleGraph(p) for p in variants]
+    graphs = [(AxleGraph(p), p.design_vector()) for p in variants]
     for ay in (2.0, 6.0):
-        r, s10, s100 = (point(g, hp, ay) for g in graphs)
+        r, s10, s100 = (point(g, hp, ay) for g, hp in graphs)
         for col in ("rack_force_N", "travel_outer_mm", "strut_outer_mm"):  # the slip: the tyre's alone
             first = (s10[col] - r[col]) * 10
             assert first != 0
@@ -81,7 +80,7 @@ def test_the_change_goes_as_the_compliance(problem):
 def test_statics_about_the_steering_axis_equals_virtual_work(problem):
     """Two methods of the rack force of a compliant corner: -J_s^T lam (the multipliers) and the
     tyre loads' moment about the displaced corner's steering axis over its track-rod lever arm."""
-    graph, hp = AxleGraph(problem), flat_m(problem.hardpoints_mm)
+    graph, hp = AxleGraph(problem), problem.design_vector()
     for ay in (1.0, 4.0, 7.0):
         v = point(graph, hp, ay)
         assert v["residual"] < 1e-12
@@ -93,18 +92,19 @@ def test_the_static_state_is_the_rigid_one(problem):
     """At ay = 0 the bushings carry their static forces undeflected (the deflections are measured
     from the static state, whose tyre loads a tyre with camber thrust makes lateral too): every
     value of the point is the rigid axle's, while at 4 m/s² the compliant axle differs."""
-    hp = flat_m(problem.hardpoints_mm)
+    hp, hp_soft = flat_m(problem.hardpoints_mm), problem.design_vector()
     rigid, soft = AxleGraph(replace(problem, bushings=())), AxleGraph(problem)
     for col in COLUMNS:
-        assert point(soft, hp, 0.0)[col] == pytest.approx(point(rigid, hp, 0.0)[col], abs=1e-9), col
-    assert abs(point(soft, hp, 4.0)["travel_outer_mm"] - point(rigid, hp, 4.0)["travel_outer_mm"]) > 1e-3
+        assert point(soft, hp_soft, 0.0)[col] == pytest.approx(point(rigid, hp, 0.0)[col], abs=1e-9), col
+    travel = point(soft, hp_soft, 4.0)["travel_outer_mm"] - point(rigid, hp, 4.0)["travel_outer_mm"]
+    assert abs(travel) > 1e-3
 
 
 def test_derivatives_flow_through_the_compliant_axle():
     """d(rack force)/d(hardpoints) at ay = 5 m/s² by AD through the coupled rootfinder, against
     central differences of the numeric point."""
     problem = suspopt.load_problem(BUSHED)
-    graph, hp = AxleGraph(problem), flat_m(problem.hardpoints_mm)
+    graph, hp = AxleGraph(problem), problem.design_vector()
     h = m.MX.sym("h", hp.size)
     force = graph.point(h, 5.0, 0.0)[POINT.index("rack_force_N")]
     exact = m.to_numpy(m.Function("d", [h], [m.jacobian(force, h)])(hp)).ravel()

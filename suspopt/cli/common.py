@@ -26,7 +26,8 @@ def add_problem_args(parser) -> None:
         "--offset",
         action="append",
         metavar="NAME=MM",
-        help="hardpoint offset [mm], e.g. h3_dz_mm=10 (repeatable; default: none)",
+        help="hardpoint offset [mm], e.g. h3_dz_mm=10, or a bushing rate's change [%%], e.g. "
+        "h1_radial_pct=20 (repeatable; default: none)",
     )
 
 
@@ -47,9 +48,11 @@ def output_dir(path, key: str) -> Path:
 
 
 def parse_offsets(items, problem=None) -> dict:
-    """The ``--offset NAME=VALUE`` options as ``{name: millimetres}``, each name checked (and, given
-    the ``problem``, checked to move a point of its corner type); messages name ``--offset``."""
-    from suspopt.corners.hardpoints import check_offsets_fit, parse_offset_name
+    """The ``--offset NAME=VALUE`` options as ``{name: millimetres}`` (a bushing rate's
+    ``JOINT_radial_pct`` or ``JOINT_axial_pct``: percent), each name checked (and, given the
+    ``problem``, checked to move a point of its corner type or to be one of its rates); messages
+    name ``--offset``."""
+    from suspopt.corners.hardpoints import check_offsets_fit, parse_offset_name, parse_rate_name
 
     offsets = {}
     for item in items or []:
@@ -57,20 +60,24 @@ def parse_offsets(items, problem=None) -> dict:
         name = name.strip()
         if not sep:
             raise ProblemError(f"--offset {item!r}: expected NAME=VALUE, e.g. h3_dz_mm=10")
-        try:
-            parse_offset_name(name)
-        except ProblemError as exc:
-            raise ProblemError(f"--offset {exc}") from None
+        rate = parse_rate_name(name) is not None
+        unit = "percent" if rate else "millimetres"
+        if not rate:
+            try:
+                parse_offset_name(name)
+            except ProblemError as exc:
+                raise ProblemError(f"--offset {exc}") from None
         if name in offsets:
             raise ProblemError(f"--offset {name}: given twice; give each offset once")
         try:
             offsets[name] = float(value)
         except ValueError:
-            raise ProblemError(f"--offset {name}: {value!r} is not a number of millimetres") from None
+            raise ProblemError(f"--offset {name}: {value!r} is not a number of {unit}") from None
         if not math.isfinite(offsets[name]):
-            raise ProblemError(f"--offset {name}: must be a finite number of millimetres, got {value}")
+            raise ProblemError(f"--offset {name}: must be a finite number of {unit}, got {value}")
     if problem is not None:
-        check_offsets_fit(offsets, problem.suspension, "--offset")
+        moves, _ = problem.split_offsets(offsets, "--offset")
+        check_offsets_fit(moves, problem.suspension, "--offset")
     return offsets
 
 

@@ -27,7 +27,6 @@ def add_parser(subparsers):
 
 def run(args) -> int:
     from suspopt.core.units import unit_of
-    from suspopt.corners.hardpoints import flat_m
     from suspopt.errors import ProblemError
     from suspopt.figures.weave import weave_figures
     from suspopt.io.problem import load_problem
@@ -41,7 +40,7 @@ def run(args) -> int:
     problem = load_problem(args.problem)
     config = offset_problem(problem, args.offset)
     out = output_dir(args.out, "--out")
-    result = weave(config, flat_m(config.hardpoints_mm), amplitude, args.points)
+    result = weave(config, config.design_vector(), amplitude, args.points)
     result.table.to_csv(out / "weave.csv", index=False)
     paths = [out / "weave.csv"]
     if result.converged:

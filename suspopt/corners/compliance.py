@@ -57,6 +57,7 @@ PIVOTS = {
     "mcpherson": (("h1", "h2"),),
     "double_wishbone": (("lower_front_pivot", "lower_rear_pivot"), ("upper_front_pivot", "upper_rear_pivot")),
 }
+RATES = ("radial", "axial")  # a bushing's two rates, in the order of the design vector's factors
 LOAD_SIZE = 9  # force at the contact point (3) [N], force at the wheel centre (3) [N], moment (3) [N m]
 FORCE_SCALE_N = 1e3  # the force equations are written in kN so that every residual is of order 1e-3
 
@@ -85,10 +86,18 @@ class Bushing:
             if math.hypot(*self.axis) < 1e-9:
                 raise ProblemError(f"bushings.{self.joint}.axis: must not be the zero vector")
 
-    def scaled(self, factor: float) -> Bushing:
-        """The same bushing with both rates times ``factor``."""
+    def scaled(self, factor: float, axial: float | None = None) -> Bushing:
+        """The same bushing with its radial rate times ``factor`` and its axial rate times ``axial``
+        (default: ``factor`` too)."""
+        axial = factor if axial is None else axial
         return replace(self, radial_N_per_mm=self.radial_N_per_mm * factor,
-                       axial_N_per_mm=self.axial_N_per_mm * factor)  # fmt: skip
+                       axial_N_per_mm=self.axial_N_per_mm * axial)  # fmt: skip
+
+
+def rate_names(bushings) -> tuple:
+    """The rate variables of these bushings, ``JOINT_radial_pct`` and ``JOINT_axial_pct`` each, in
+    the order of their factors in a design vector."""
+    return tuple(f"{b.joint}_{rate}_pct" for b in bushings for rate in RATES)
 
 
 def check_bushings(bushings, suspension: str, label: str) -> None:
@@ -133,12 +142,15 @@ class CompliantCorner:
 
     ``coordinates`` lists the bushing deflection coordinates q_i as (name, rate [N/m], ((point,
     unit vector), ...)): a point's displacement is the sum of q_i times its vector over the
-    coordinates that move it.
+    coordinates that move it. ``factors`` (numbers or symbols, two per bushing in the order of
+    :func:`rate_names`) multiply each bushing's radial and axial rate; a wishbone's shared axial
+    coordinate has the sum of its pivots' axial rates, each times its own factor.
     """
 
-    def __init__(self, corner, bushings):
+    def __init__(self, corner, bushings, factors=None):
         self.corner = corner
         self.bushings = tuple(bushings)
+        self.factors = factors
         self.kind = corner.type_name
         self.coordinates = self._coordinates()
 
@@ -158,11 +170,13 @@ class CompliantCorner:
 
     def _coordinates(self):
         out, axial = [], {pair: [] for pair in PIVOTS[self.kind]}
-        for b in self.bushings:
+        for i, b in enumerate(self.bushings):
             a = self._axis(b)
             point = self.corner.INNER_TRACK_ROD if b.joint == "rack" else b.joint
             r1, r2 = _radial_basis(a)
             k_rad, k_ax = 1e3 * b.radial_N_per_mm, 1e3 * b.axial_N_per_mm
+            if self.factors is not None:
+                k_rad, k_ax = k_rad * self.factors[2 * i], k_ax * self.factors[2 * i + 1]
             out += [(f"{b.joint}_radial{i}", k_rad, ((point, r),)) for i, r in ((1, r1), (2, r2))]
             pair = _pair_of(b.joint, self.kind)
             if pair:

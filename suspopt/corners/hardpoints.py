@@ -40,6 +40,14 @@ THESIS_FACTORS = (
 )  # fmt: skip
 ALL_OFFSETS = tuple(f"{h}_d{c}_mm" for h in HARDPOINTS for c in "xyz")
 _OFFSET = re.compile(r"^([a-z0-9_]+?)_d([xyz])_mm$")
+_RATE = re.compile(r"^([a-z0-9_]+?)_(radial|axial)_pct$")  # a bushing rate's change (corners.compliance)
+
+
+def parse_rate_name(name: str) -> tuple | None:
+    """``"h1_radial_pct"`` -> ``("h1", "radial")``: a bushing rate's change in % of its file value;
+    None for a name that is no rate name (whether the problem has that bushing is its own check)."""
+    match = _RATE.match(name)
+    return None if match is None else (match.group(1), match.group(2))
 
 
 def type_of_point(point: str) -> str | None:
@@ -66,6 +74,11 @@ def suspension_of(hardpoints_mm) -> str:
 def parse_offset_name(name: str) -> tuple[str, int]:
     """``"h3_dz_mm"`` -> ``("h3", 2)``; anything else raises :class:`ProblemError`."""
     match = _OFFSET.match(name)
+    if parse_rate_name(name) is not None:
+        raise ProblemError(
+            f"{name}: a bushing rate, not a hardpoint offset; the inverse design's [design_space], "
+            "--offset and a tolerances file take rates, this does not"
+        )
     if not match or type_of_point(match.group(1)) is None:
         examples = "; ".join(f"{', '.join(s.points[:3])}, ... of a {s.label}" for s in corners.every())
         raise ProblemError(

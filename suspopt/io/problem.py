@@ -17,10 +17,12 @@ from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
+
 from suspopt import corners, loadcases, tyres
 from suspopt.core.validate import check_keys, finite, pair
-from suspopt.corners.compliance import Bushing, check_bushings
-from suspopt.corners.hardpoints import apply_offsets
+from suspopt.corners.compliance import Bushing, check_bushings, rate_names
+from suspopt.corners.hardpoints import apply_offsets, flat_m, offset_column, offsets_of, parse_rate_name
 from suspopt.corners.mechanism import check_mechanism
 from suspopt.errors import ProblemError
 from suspopt.io.files import read_toml_file
@@ -182,10 +184,106 @@ class Problem:
         return getattr(self.tyre, "inclination", "kinematics")
 
     def with_offsets(self, offsets: dict | None) -> Problem:
-        """The same problem with hardpoints moved by ``{"h3_dz_mm": 10, ...}``."""
+        """The same problem with hardpoints moved by ``{"h3_dz_mm": 10, ...}`` and bushing rates
+        changed by ``{"h1_radial_pct": 20, ...}`` (:meth:`rate_names`; the bushings scaled)."""
         if not offsets:
             return self
-        return replace(self, hardpoints_mm=apply_offsets(self.hardpoints_mm, offsets))
+        moves, rates = self.split_offsets(offsets)
+        out = replace(self, hardpoints_mm=apply_offsets(self.hardpoints_mm, moves)) if moves else self
+        if rates:
+            factors = dict(zip(self.rate_names(), self._factors(rates), strict=True))
+            scaled = tuple(b.scaled(factors[f"{b.joint}_radial_pct"], factors[f"{b.joint}_axial_pct"])
+                           for b in self.bushings)  # fmt: skip
+            out = replace(out, bushings=scaled)
+        return out
+
+    # -- the design vector: hardpoint coordinates, then the bushing rates' factors -------------
+
+    def rate_names(self) -> tuple:
+        """The bushing rates a study may vary, ``JOINT_radial_pct`` and ``JOINT_axial_pct`` per
+        bushing (a change in % of the file's rate), in the order of their factors in
+        :meth:`design_vector`: the front axle's; none without bushings or for a whole car (not yet)."""
+        if not self.bushings or self.load_case.kind != "axle":
+            return ()
+        return rate_names(self.bushings)
+
+    def variable_names(self) -> tuple:
+        """Every variable of the design vector: the offset of each coordinate, then the rates."""
+        return offsets_of(self.suspension) + self.rate_names()
+
+    def check_rate_name(self, name: str, where: str) -> None:
+        """A rate name (:func:`~suspopt.corners.hardpoints.parse_rate_name`) this problem has, else
+        a :class:`ProblemError` that starts with ``where`` and lists the ones it has."""
+        if name in self.rate_names():
+            return
+        if self.bushings and self.load_case.kind != "axle":
+            raise ProblemError(
+                f"{where}: {name}: bushing rates as variables: not yet for a whole car "
+                '([load_case] type = "vehicle"); the front axle takes them'
+            )
+        if not self.bushings:
+            raise ProblemError(
+                f"{where}: {name}: {self.source} has no bushings ([bushings.JOINT] tables), so no "
+                "bushing rate is a variable"
+            )
+        joint = parse_rate_name(name)[0]
+        raise ProblemError(
+            f"{where}: {name}: {self.source} has no bushing at {joint!r} (its rates: "
+            f"{', '.join(self.rate_names())})"
+        )
+
+    def split_offsets(self, offsets: dict | None, where: str = "offsets") -> tuple[dict, dict]:
+        """(hardpoint offsets [mm], bushing rate changes [%]) of a dict of both, the rates checked."""
+        moves, rates = {}, {}
+        for name, value in (offsets or {}).items():
+            if parse_rate_name(name) is None:
+                moves[name] = value
+                continue
+            self.check_rate_name(name, where)
+            value = float(value)
+            if not np.isfinite(value) or value <= -100:
+                raise ProblemError(
+                    f"{where}: {name}: a rate change must be finite and > -100 % "
+                    f"(a rate stays > 0), got {value:g}"
+                )
+            rates[name] = value
+        return moves, rates
+
+    def _factors(self, rates: dict) -> list:
+        """The factor of every rate (1 + its change / 100) in :meth:`rate_names` order."""
+        return [1.0 + rates.get(name, 0.0) / 100.0 for name in self.rate_names()]
+
+    def design_vector(self, offsets: dict | None = None) -> np.ndarray:
+        """The input ``hp`` of this problem's axle graph at the design ``offsets``: the flat
+        hardpoint coordinates [m] (:func:`~suspopt.corners.hardpoints.flat_m`), then, with bushings,
+        the factor of each rate of :meth:`rate_names` (1: the file's rate)."""
+        moves, rates = self.split_offsets(offsets)
+        hp = flat_m(self.with_offsets(moves).hardpoints_mm)  # the moved problem checks its points
+        if not self.rate_names():
+            return hp
+        return np.concatenate([hp, self._factors(rates)])
+
+    def design_column(self, name: str) -> np.ndarray:
+        """The change of :meth:`design_vector` per unit of a variable: per mm of an offset (its
+        point's followers too: :func:`~suspopt.corners.hardpoints.offset_column`), per % of a rate."""
+        n = len(flat_m(self.hardpoints_mm))
+        column = np.zeros(n + len(self.rate_names()))
+        if parse_rate_name(name) is not None:
+            self.check_rate_name(name, "variables")
+            column[n + self.rate_names().index(name)] = 0.01
+        else:
+            column[:n] = offset_column(name) * 1e-3
+        return column
+
+    def per_variable(self, jac) -> np.ndarray:
+        """A Jacobian in :meth:`design_vector` (rows, n_hp) as one per mm of every offset and per %
+        of every rate, in :meth:`variable_names` order."""
+        jac = np.asarray(jac, dtype=float)
+        n = len(flat_m(self.hardpoints_mm))
+        per_mm = jac[:, :n] @ corners.get(self.suspension).offset_matrix() * 1e-3
+        if not self.rate_names():
+            return per_mm
+        return np.hstack([per_mm, jac[:, n:] * 0.01])
 
 
 def rear_corner_problem(problem: Problem) -> Problem:

@@ -54,7 +54,9 @@ CORNER = m.Layout("q_work_N", "q_moment_N", "steer_rate_rad_per_m", "travel_m", 
 
 
 class AxleGraph:
-    """CasADi functions of one problem; hardpoints ``hp`` (n_hp = 3 x points, m) are an input everywhere.
+    """CasADi functions of one problem; its design vector ``hp`` is an input everywhere: the 3 x points
+    hardpoint coordinates [m] (``n_points``), then, for an axle problem with bushings, one factor per
+    bushing rate (:meth:`~suspopt.io.problem.Problem.design_vector`); n_hp in all.
 
     The corner functions live here; the equations of the operating point are the load case's
     (``problem.load_case``), which reads ``vehicle``, ``tyre``, ``max_iter`` and
@@ -70,13 +72,19 @@ class AxleGraph:
         self.bushings = tuple(getattr(problem, "bushings", ()))
         self.loaded_radius_m = v.loaded_radius_mm * 1e-3
         kind = corners.get(problem.suspension).corner
-        self.n_hp = kind.n_coordinates
+        # the design vector: the hardpoint coordinates, then the factor of each bushing rate
+        # (Problem.design_vector; none without bushings or for a whole car)
+        self.n_points = kind.n_coordinates
+        rates = problem.rate_names() if hasattr(problem, "rate_names") else ()  # a rear corner's shape: none
+        self.n_hp = self.n_points + len(rates)
         hp = m.sym("hp", self.n_hp)
         self.hp = hp
+        points_hp = hp if self.n_hp == self.n_points else hp[: self.n_points]
+        self.rate_factors = None if self.n_hp == self.n_points else hp[self.n_points :]
         # the right corner (used only to check the mirror construction) is built from the
         # mirrored hardpoints; its loads are then given in its own inboard/up directions
         self.inboard = 1.0 if side == "left" else -1.0
-        corner_hp = hp if side == "left" else hp * m.DM([1, -1, 1] * (self.n_hp // 3))
+        corner_hp = points_hp if side == "left" else points_hp * m.DM([1, -1, 1] * (self.n_points // 3))
         self.corner = kind.build(
             corner_hp, self.loaded_radius_m, math.radians(problem.static_camber_deg),
             math.radians(problem.static_toe_deg), outboard=-self.inboard,
@@ -232,7 +240,7 @@ class AxleGraph:
         or None for a rigid corner."""
         from suspopt.corners.compliance import CompliantCorner
 
-        return CompliantCorner(self.corner, self.bushings) if self.bushings else None
+        return CompliantCorner(self.corner, self.bushings, self.rate_factors) if self.bushings else None
 
     @property
     def compliant_size(self) -> int:

@@ -119,7 +119,7 @@ def evaluate(problem, offsets: dict | None = None, convention: str = "iso") -> R
     if problem.load_case.kind == "vehicle":
         return _evaluate_vehicle(problem, config, offsets, convention)
     engine = engine_for(problem)
-    hp = flat_m(config.hardpoints_mm)[None, :]
+    hp = problem.design_vector(offsets)[None, :]
     factors = engine.design_factors(hp, convention)[0]
     batch = evaluate_batch(engine, hp)
     curve = pd.DataFrame(batch.curves[0], columns=list(CURVE_COLUMNS))
@@ -258,7 +258,7 @@ def dense_curve(problem, offsets: dict | None = None, points: int = 121) -> pd.D
     Failed points are dropped; how many is in ``attrs["failed_points"]``, for the figure to say.
     A whole car's slip is its front axle's mean slip angle, its grid the one its curve ends on.
     """
-    hp = flat_m(problem.with_offsets(offsets).hardpoints_mm)
+    hp = problem.design_vector(offsets)
     if problem.load_case.kind == "vehicle":
         return _dense_vehicle_curve(problem, hp, points)
     engine = engine_for(problem)
@@ -289,6 +289,6 @@ def performance_function(problem):
     """The chain hardpoints -> performance as one CasADi Function ``(hp [m], ay guess)``.
 
     Differentiable in the hardpoints and mappable (``.map(n, "thread", k)``); see
-    :func:`suspopt.model.performance.spp_function`. ``flat_m(problem.hardpoints_mm)`` is the base ``hp``.
+    :func:`suspopt.model.performance.spp_function`. ``problem.design_vector()`` is the base ``hp``.
     """
     return spp_function(engine_for(problem))

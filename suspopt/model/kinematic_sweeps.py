@@ -59,7 +59,6 @@ from suspopt.core import maths as m
 from suspopt.core.geometry import STEERING_AXIS_FACTORS, design_factors
 from suspopt.core.interrupts import check_interrupt
 from suspopt.corners.base import STATE_SIZE, ground_normal, material_velocity, state_pose, state_strut_length
-from suspopt.corners.hardpoints import flat_m
 from suspopt.model.axle import ACCEPT_M, MAX_ITER, TOL_M, AxleGraph
 from suspopt.model.engine import engine_for
 
@@ -262,9 +261,8 @@ _CORNER_GRAPHS: dict = {}
 
 
 def _setup(problem, offsets):
-    config = problem.with_offsets(offsets)
     graph = corner_graph(problem)
-    hp = flat_m(config.hardpoints_mm)
+    hp = problem.design_vector(offsets)
     sv = solvers_for(graph)
     y0 = m.to_numpy(sv.design_guess(hp)).ravel()
     return graph, hp, sv, y0

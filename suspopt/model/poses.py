@@ -102,9 +102,9 @@ class Poses:
 class _Corner:
     """One axle's corner: its graph, sweep solvers, numeric hardpoints and design state."""
 
-    def __init__(self, graph, hardpoints_mm: dict, suspension: str, radius_mm: float):
+    def __init__(self, graph, hp, suspension: str, radius_mm: float):
         self.graph, self.suspension, self.radius_mm = graph, suspension, radius_mm
-        self.hp = flat_m(hardpoints_mm)
+        self.hp = hp  # the graph's design vector (Problem.design_vector)
         self.sv = solvers_for(graph)
         self.y0 = m.to_numpy(self.sv.design_guess(self.hp)).ravel()
         self.rc_z = static_roll_centre_z(self.sv, self.hp, self.y0)
@@ -158,12 +158,12 @@ def compute_poses(problem, offsets=None, bump_mm=None, rack_mm=None, roll_deg=No
     +-40 mm in 5 mm, +-3 deg in 0.5 deg; design included); a pose that does not close is left out
     and named in ``failed``.
     """
-    config = problem.with_offsets(offsets)
-    axles = {"front": _Corner(corner_graph(problem), config.hardpoints_mm, problem.suspension,
+    axles = {"front": _Corner(corner_graph(problem), problem.design_vector(offsets), problem.suspension,
                               problem.vehicle.loaded_radius_mm)}  # fmt: skip
     rear = getattr(problem.load_case, "rear", None)
     if rear is not None:
-        axles["rear"] = _Corner(_rear_graph(rear), rear.points_mm, rear.suspension, rear.loaded_radius_mm)
+        axles["rear"] = _Corner(_rear_graph(rear), flat_m(rear.points_mm), rear.suspension,
+                                rear.loaded_radius_mm)  # fmt: skip
     sweeps = {
         "bump": symmetric_grid(DEFAULT_BUMP_MM, DEFAULT_BUMP_STEP_MM) if bump_mm is None else bump_mm,
         "rack": symmetric_grid(DEFAULT_RACK_MM, DEFAULT_RACK_STEP_MM) if rack_mm is None else rack_mm,

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from suspopt.core.geometry import DESIGN_FACTORS
-from suspopt.corners.hardpoints import flat_m, offset_column
+from suspopt.corners.hardpoints import offset_column, parse_rate_name
 from suspopt.model.performance import CURVE_COLUMNS, NOT_CENTRING, PERFORMANCE, forward_values
 from suspopt.model.vehicle_batch import curve_names, evaluate_vehicle_batch, vehicle_performance_names
 from suspopt.model.weave import AXLE_CHARACTERISTIC, CHARACTERISTIC, chain_for, characteristic_performance
@@ -44,12 +44,19 @@ def layout(problem) -> tuple[tuple, tuple, int]:
 
 
 def hardpoint_rows(problem, offsets: pd.DataFrame) -> np.ndarray:
-    """The flat hardpoint vectors [m] of the problem moved by each row of offsets [mm] (an offset
-    moves its point's followers too: :func:`~suspopt.corners.hardpoints.offset_column`)."""
-    hp = np.repeat(flat_m(problem.hardpoints_mm)[None, :], len(offsets), axis=0)
+    """The design vectors (:meth:`~suspopt.io.problem.Problem.design_vector`) of the problem moved
+    by each row of offsets [mm] (an offset moves its point's followers too:
+    :func:`~suspopt.corners.hardpoints.offset_column`) and bushing rate changes [%] (the Monte
+    Carlo of rate tolerances; a sweep refuses rates as factors)."""
+    hp = np.repeat(problem.design_vector()[None, :], len(offsets), axis=0)
     for name in offsets.columns:
-        if name != "phase":
-            hp += np.outer(offsets[name].to_numpy() * 1e-3, offset_column(name))
+        if name == "phase":
+            continue
+        if parse_rate_name(name) is not None:
+            hp += np.outer(offsets[name].to_numpy(), problem.design_column(name))
+        else:
+            column = offset_column(name)
+            hp[:, : len(column)] += np.outer(offsets[name].to_numpy() * 1e-3, column)
     return hp
 
 
