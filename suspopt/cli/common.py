@@ -76,7 +76,7 @@ def parse_offsets(items, problem=None) -> dict:
         if not math.isfinite(offsets[name]):
             raise ProblemError(f"--offset {name}: must be a finite number of {unit}, got {value}")
     if problem is not None:
-        moves, _ = problem.split_offsets(offsets, "--offset")
+        moves, _ = problem.split_offsets(offsets, "--offset ")
         check_offsets_fit(moves, problem.suspension, "--offset")
     return offsets
 

@@ -57,7 +57,7 @@ def run(args) -> int:
     if args.tolerances:
         from suspopt.studies.tolerance import load_tolerances
 
-        tol = load_tolerances(args.tolerances, problem.suspension)
+        tol = load_tolerances(args.tolerances, problem)
     elif targets.robust:
         from suspopt.studies.optimise.robust import needs_tolerances
 
@@ -119,6 +119,9 @@ def _print_result(result, starts: int, tolerances: str | None) -> None:
         print(f"design: {result.chosen}")
     if result.offsets_mm:
         print("offsets: " + ", ".join(f"{k}={v:+.3f}" for k, v in result.offsets_mm.items()))
+    if result.rates:
+        print("bushing rates: " + ", ".join(f"{k}={v['change_pct']:+.3f} % ({v['N_per_mm']:.6g} N/mm)"
+                                            for k, v in result.rates.items()))  # fmt: skip
     wants = [wanted(e) for e in result.targets]
     width = max([16, *map(len, wants)])
     for e, want in zip(result.targets, wants, strict=True):

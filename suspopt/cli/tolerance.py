@@ -56,7 +56,7 @@ def run(args) -> int:
     check_monte_carlo("--monte-carlo", args.monte_carlo)
     check_int("--seed", args.seed, 0)  # numpy's generators take no negative seed
     problem = load_problem(args.problem)
-    tol = load_tolerances(args.tolerances, problem.suspension)
+    tol = load_tolerances(args.tolerances, problem)
     offsets = parse_offsets(args.offset, problem)
     offset_problem(problem, args.offset)  # the moved points within the problem's bounds
     out = output_dir(args.out, "--out")  # every input read; the computation not yet started

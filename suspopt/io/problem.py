@@ -213,26 +213,27 @@ class Problem:
 
     def check_rate_name(self, name: str, where: str) -> None:
         """A rate name (:func:`~suspopt.corners.hardpoints.parse_rate_name`) this problem has, else
-        a :class:`ProblemError` that starts with ``where`` and lists the ones it has."""
+        a :class:`ProblemError` that starts with ``where`` and the name (``"design_space."``,
+        ``"--offset "``) and lists the ones it has."""
         if name in self.rate_names():
             return
         if self.bushings and self.load_case.kind != "axle":
             raise ProblemError(
-                f"{where}: {name}: bushing rates as variables: not yet for a whole car "
+                f"{where}{name}: bushing rates as variables: not yet for a whole car "
                 '([load_case] type = "vehicle"); the front axle takes them'
             )
         if not self.bushings:
             raise ProblemError(
-                f"{where}: {name}: {self.source} has no bushings ([bushings.JOINT] tables), so no "
+                f"{where}{name}: {self.source} has no bushings ([bushings.JOINT] tables), so no "
                 "bushing rate is a variable"
             )
         joint = parse_rate_name(name)[0]
         raise ProblemError(
-            f"{where}: {name}: {self.source} has no bushing at {joint!r} (its rates: "
+            f"{where}{name}: {self.source} has no bushing at {joint!r} (its rates: "
             f"{', '.join(self.rate_names())})"
         )
 
-    def split_offsets(self, offsets: dict | None, where: str = "offsets") -> tuple[dict, dict]:
+    def split_offsets(self, offsets: dict | None, where: str = "offsets: ") -> tuple[dict, dict]:
         """(hardpoint offsets [mm], bushing rate changes [%]) of a dict of both, the rates checked."""
         moves, rates = {}, {}
         for name, value in (offsets or {}).items():
@@ -243,7 +244,7 @@ class Problem:
             value = float(value)
             if not np.isfinite(value) or value <= -100:
                 raise ProblemError(
-                    f"{where}: {name}: a rate change must be finite and > -100 % "
+                    f"{where}{name}: a rate change must be finite and > -100 % "
                     f"(a rate stays > 0), got {value:g}"
                 )
             rates[name] = value
@@ -269,7 +270,7 @@ class Problem:
         n = len(flat_m(self.hardpoints_mm))
         column = np.zeros(n + len(self.rate_names()))
         if parse_rate_name(name) is not None:
-            self.check_rate_name(name, "variables")
+            self.check_rate_name(name, "variables: ")
             column[n + self.rate_names().index(name)] = 0.01
         else:
             column[:n] = offset_column(name) * 1e-3

@@ -14,9 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from suspopt import corners
 from suspopt.core import maths as m
-from suspopt.corners.hardpoints import flat_m, offsets_of
 from suspopt.model.performance import PERFORMANCE, max_condition_values, rate_expressions
 
 # ----------------------------------------------------------------------------------------------
@@ -100,7 +98,7 @@ def local_sensitivities(engine, problem, offsets=None, ay_star: float | None = N
 
     ``ay_star`` is the ay of the maximum at this design (from :func:`~suspopt.model.evaluate.evaluate`).
     """
-    hp_val = flat_m(problem.with_offsets(offsets).hardpoints_mm)
+    hp_val = problem.design_vector(offsets)
     hp, ay = m.msym("hp", engine.graph.n_hp), m.msym("ay")
     out = max_condition_values(engine, hp, ay, float(engine.slip.start(ay_star)))
     force, slip, f_a = out["rack_force_N"], out["slip_deg"], out["slope_N_per_mps2"]
@@ -117,6 +115,7 @@ def local_sensitivities(engine, problem, offsets=None, ay_star: float | None = N
     for name, rate in rate_expressions(engine, hp).items():
         rows[name] = m.jacobian(rate, hp)
     fn = m.Function("local_sens", [hp, ay], [m.vertcat(*[rows[k] for k in PERFORMANCE])])
-    # per m -> per mm, per coordinate -> per offset (an offset moves its point's followers too)
-    values = m.to_numpy(fn(hp_val, ay_star)) @ corners.get(problem.suspension).offset_matrix() * 1e-3
-    return pd.DataFrame(values, index=list(PERFORMANCE), columns=list(offsets_of(problem.suspension)))
+    # per m -> per mm, per coordinate -> per offset (an offset moves its point's followers too);
+    # a bushing rate's factor -> per % of its rate
+    values = problem.per_variable(m.to_numpy(fn(hp_val, ay_star)))
+    return pd.DataFrame(values, index=list(PERFORMANCE), columns=list(problem.variable_names()))

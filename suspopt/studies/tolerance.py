@@ -30,7 +30,7 @@ import pandas as pd
 from suspopt import corners
 from suspopt.core import maths as m
 from suspopt.core.geometry import CONVENTIONS
-from suspopt.corners.hardpoints import flat_m, offsets_of, parse_offset_name
+from suspopt.corners.hardpoints import offsets_of, parse_offset_name, parse_rate_name
 from suspopt.errors import ModelFailure, ProblemError, check_int
 from suspopt.io.files import read_toml_file, write_text_atomic
 from suspopt.model.engine import engine_for
@@ -55,6 +55,7 @@ TORNADO_BARS = 15  # coordinates shown; the rest are summed into one bar
 # a standard deviation above this is a unit slip (metres for millimetres), not a tolerance: 1 km gave
 # sigma(castor) = 123,332 deg
 MAX_SIGMA_MM = 50.0
+MAX_SIGMA_PCT = 50.0  # a bushing rate's standard deviation [%]: beyond it a rate nears zero at 2 sigma
 
 # ----------------------------------------------------------------------------------------------
 # tolerances file
@@ -62,13 +63,25 @@ MAX_SIGMA_MM = 50.0
 
 @dataclass(frozen=True)
 class Tolerances:
-    """One standard deviation per hardpoint coordinate [mm], keyed by offset name, flat order."""
+    """One standard deviation per hardpoint coordinate [mm], keyed by offset name, flat order; and,
+    for a problem with bushings, one per bushing rate [% of the problem file's rate], keyed by rate
+    name (:meth:`~suspopt.io.problem.Problem.rate_names`)."""
 
     sigmas_mm: dict
     source: str = "<memory>"
+    sigmas_pct: dict = field(default_factory=dict)
 
-    def vector_m(self) -> np.ndarray:
-        return np.array(list(self.sigmas_mm.values()), dtype=float) * 1e-3
+    def sigmas(self) -> dict:
+        """Every standard deviation by variable name: the coordinates' [mm], then the rates' [%]."""
+        return {**self.sigmas_mm, **self.sigmas_pct}
+
+    def vector_m(self, rate_names=()) -> np.ndarray:
+        """The standard deviations in the units of a design vector: the coordinates' [m], then the
+        factor of each of ``rate_names`` (its % / 100; 0 for a rate these tolerances do not name)."""
+        coords = np.array(list(self.sigmas_mm.values()), dtype=float) * 1e-3
+        if not rate_names:
+            return coords
+        return np.concatenate([coords, [self.sigmas_pct.get(k, 0.0) * 0.01 for k in rate_names]])
 
 
 def _sigma(where: str, value) -> float:
@@ -84,6 +97,24 @@ def _sigma(where: str, value) -> float:
     return float(value)
 
 
+def _sigma_pct(where: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ProblemError(f"{where}: must be a finite number of percent of the rate, got {value!r}")
+    if not 0 <= value <= MAX_SIGMA_PCT:
+        raise ProblemError(
+            f"{where}: a bushing rate's standard deviation must be in 0..{MAX_SIGMA_PCT:g} % of its rate "
+            f"(beyond it the rate nears zero within two sigma), got {value:g}"
+        )
+    return float(value)
+
+
+def _owner(of) -> tuple:
+    """(suspension type, problem or None) of a suspension name or a problem."""
+    if isinstance(of, str):
+        return of, None
+    return of.suspension, of
+
+
 def check_monte_carlo(name: str, value) -> int:
     """A Monte Carlo sample count: 0 (none) or 2..MAX_MC_SAMPLES, since one sample has no scatter;
     ``name`` is the keyword or option it came as."""
@@ -93,15 +124,17 @@ def check_monte_carlo(name: str, value) -> int:
     return n
 
 
-def tolerances_from_dict(
-    doc: dict, suspension: str = corners.DEFAULT, source: str = "<memory>"
-) -> Tolerances:
-    """Tolerances from a parsed tolerances file, for a corner of type ``suspension``.
+def tolerances_from_dict(doc: dict, suspension=corners.DEFAULT, source: str = "<memory>") -> Tolerances:
+    """Tolerances from a parsed tolerances file, for a corner of type ``suspension`` (a name, or
+    the problem itself, whose bushing rates the file may then name).
 
     The table ``[tolerances]`` takes ``default_sigma_mm`` (every coordinate not named; 0 when
     absent), a point name (all three of its coordinates) or an offset name (one coordinate); a
-    coordinate named on its own wins over its point, a point over the default.
+    coordinate named on its own wins over its point, a point over the default. A rate name
+    (``h1_radial_pct = 10``) is the standard deviation of that bushing rate in % of the problem
+    file's rate (0 for the rates not named).
     """
+    suspension, problem = _owner(suspension)
     try:
         unknown = sorted(set(doc) - {"tolerances"})
         if unknown:
@@ -114,11 +147,18 @@ def tolerances_from_dict(
         kind = corners.get(suspension).label
         default = _sigma("tolerances.default_sigma_mm", table.get("default_sigma_mm", 0.0))
         sigmas = dict.fromkeys(names, default)
+        rates = dict.fromkeys(() if problem is None else problem.rate_names(), 0.0)
         by_point, by_offset = {}, {}
         for key, value in table.items():
             if key == "default_sigma_mm":
                 continue
             where = f"tolerances.{key}"
+            if parse_rate_name(key) is not None:
+                if problem is None:
+                    raise ProblemError(f"{where}: a bushing rate's tolerance needs the problem it is for")
+                problem.check_rate_name(key, "tolerances.")
+                rates[key] = _sigma_pct(where, value)
+                continue
             if key in points:
                 by_point[key] = _sigma(where, value)
                 continue
@@ -137,29 +177,36 @@ def tolerances_from_dict(
             for c in "xyz":
                 sigmas[f"{point}_d{c}_mm"] = sigma
         sigmas.update(by_offset)
-        return Tolerances(sigmas, source)
+        return Tolerances(sigmas, source, rates)
     except ProblemError as exc:
         raise ProblemError(f"{source}: {exc}") from None
 
 
-def load_tolerances(path, suspension: str = corners.DEFAULT) -> Tolerances:
-    """Read a tolerances file (TOML); every mistake is a :class:`ProblemError` naming file and key."""
+def load_tolerances(path, suspension=corners.DEFAULT) -> Tolerances:
+    """Read a tolerances file (TOML) for a suspension type or a problem (:func:`tolerances_from_dict`);
+    every mistake is a :class:`ProblemError` naming file and key."""
     source = str(path)
     doc = read_toml_file(path, "tolerances file")
     return tolerances_from_dict(doc, suspension, source)
 
 
-def as_tolerances(sigmas, suspension: str) -> Tolerances:
-    """A number (every coordinate, mm), a dict in the file's form or :class:`Tolerances`."""
+def as_tolerances(sigmas, suspension) -> Tolerances:
+    """A number (every coordinate, mm), a dict in the file's form or :class:`Tolerances`, for a
+    suspension type or a problem (whose bushing rates a dict may name)."""
+    owner = suspension
+    suspension, problem = _owner(suspension)
     if isinstance(sigmas, Tolerances):
         if list(sigmas.sigmas_mm) != list(offsets_of(suspension)):
             raise ProblemError(f"{sigmas.source}: these tolerances are not for a {suspension} corner")
+        for name in sigmas.sigmas_pct:
+            if problem is not None and sigmas.sigmas_pct[name]:
+                problem.check_rate_name(name, f"{sigmas.source}: tolerances.")
         return sigmas
     if isinstance(sigmas, int | float) and not isinstance(sigmas, bool):
-        return tolerances_from_dict({"tolerances": {"default_sigma_mm": sigmas}}, suspension)
+        return tolerances_from_dict({"tolerances": {"default_sigma_mm": sigmas}}, owner)
     if isinstance(sigmas, dict):
         doc = sigmas if "tolerances" in sigmas else {"tolerances": sigmas}
-        return tolerances_from_dict(doc, suspension)
+        return tolerances_from_dict(doc, owner)
     raise ProblemError(f"sigmas: expected a number of mm, a dict or Tolerances, got {type(sigmas).__name__}")
 
 
@@ -206,7 +253,7 @@ def linearise(problem, offsets: dict | None = None, convention: str = "iso") -> 
     """
     if convention not in CONVENTIONS:
         raise ProblemError(f"convention: {convention!r} is not one of {', '.join(CONVENTIONS)}")
-    hp = flat_m(problem.with_offsets(offsets).hardpoints_mm)
+    hp = problem.design_vector(offsets)
     if problem.load_case.kind == "vehicle":
         return _linearise_vehicle(problem, hp, convention)
     engine = engine_for(problem)
@@ -257,11 +304,12 @@ def _linearisation(problem, names, values, q, jac, at_end: bool, checked=slice(N
     and Jacobian ``jac`` [per m of a coordinate] at the forward ``values``, its rows ``checked``
     compared with them."""
     nominal = dict(zip(names, values.tolist(), strict=True))
-    # per coordinate -> per offset: an offset moves its point's followers too (moves_with)
-    jac = jac @ corners.get(problem.suspension).offset_matrix() * 1e-3
+    # per coordinate -> per offset (an offset moves its point's followers too: moves_with), per
+    # rate factor -> per % of the rate
+    jac = problem.per_variable(jac)
     want = values[checked]
     agree = bool(np.all(np.abs(q[checked] - want) <= AGREE_REL_TOL * np.maximum(np.abs(want), 1.0)))
-    frame = pd.DataFrame(jac, index=list(names), columns=list(offsets_of(problem.suspension)))
+    frame = pd.DataFrame(jac, index=list(names), columns=list(problem.variable_names()))
     return Linearisation(nominal, frame, at_end, agree)
 
 
@@ -276,8 +324,10 @@ def _chain(engine, convention: str, at_end: bool):
 
 
 def first_order(lin: Linearisation, tol: Tolerances) -> dict:
-    """{quantity: {"sigma": ..., "contributions": {offset: share of the variance}}}."""
-    s = np.array(list(tol.sigmas_mm.values()), dtype=float)
+    """{quantity: {"sigma": ..., "contributions": {variable: share of the variance}}}; a variable
+    the tolerances do not name (a rate of tolerances given as a number) has no scatter."""
+    given = tol.sigmas()
+    s = np.array([given.get(k, 0.0) for k in lin.jacobian_per_mm.columns], dtype=float)
     terms = (lin.jacobian_per_mm.to_numpy() * s[None, :]) ** 2
     out = {}
     for i, name in enumerate(lin.jacobian_per_mm.index):
@@ -335,10 +385,23 @@ def evaluate_offsets(
 
 
 def normal_samples(tol: Tolerances, n: int, seed: int = 0) -> pd.DataFrame:
-    """n draws of every coordinate's offset [mm] from independent normals (seeded)."""
+    """n draws of every coordinate's offset [mm] and every rate's change [%] from independent
+    normals (seeded)."""
     rng = np.random.default_rng(seed)
-    s = np.array(list(tol.sigmas_mm.values()), dtype=float)
-    return pd.DataFrame(rng.standard_normal((n, len(s))) * s[None, :], columns=list(tol.sigmas_mm))
+    sigmas = tol.sigmas()
+    s = np.array(list(sigmas.values()), dtype=float)
+    return pd.DataFrame(rng.standard_normal((n, len(s))) * s[None, :], columns=list(sigmas))
+
+
+def monte_carlo_samples(problem, offsets: dict, tol: Tolerances, n: int, seed: int) -> tuple:
+    """(the design with its points moved, n normal samples around it): the design's rate changes
+    join each sample's, so that a rate's sigma is in % of the problem file's rate, as in the first
+    order."""
+    moves, rates = problem.split_offsets(offsets)
+    samples = normal_samples(tol, n, seed)
+    for name, change in rates.items():
+        samples[name] = samples[name] + change if name in samples else change
+    return problem.with_offsets(moves), samples
 
 
 def monte_carlo_stats(rows: pd.DataFrame, names=QUANTITIES) -> dict:
@@ -376,6 +439,7 @@ class ToleranceResult:
     failed_samples: int = 0
     seed: int = 0
     notes: list = field(default_factory=list)  # what a reader must know to read the sigmas
+    sigmas_pct: dict = field(default_factory=dict)  # the bushing rates' [% of the file's rate]
 
     def agreement(self) -> dict:
         """Monte Carlo sigma over first-order sigma, per quantity (None without a Monte Carlo)."""
@@ -403,6 +467,7 @@ class ToleranceResult:
             },  # fmt: skip
             "sigma_ratio_monte_carlo_over_first_order": {k: clean(v) for k, v in self.agreement().items()},
             "sigmas_mm": dict(self.sigmas_mm),
+            **({"sigmas_pct": dict(self.sigmas_pct)} if self.sigmas_pct else {}),
             "offsets_mm": dict(self.offsets),
             "maximum_at_ay_max": self.at_end,
             "linearisation_agrees_with_forward_model": self.agree,
@@ -481,7 +546,7 @@ def tolerance(problem, sigmas, *, offsets: dict | None = None, monte_carlo: int 
     """
     check_monte_carlo("monte_carlo", monte_carlo)
     check_int("seed", seed, 0)  # numpy's generators take no negative seed
-    tol = as_tolerances(sigmas, problem.suspension)
+    tol = as_tolerances(sigmas, problem)
     offsets = dict(offsets or {})
     car = problem.load_case.kind == "vehicle"
     if car and scheduler is not None:
@@ -495,11 +560,11 @@ def tolerance(problem, sigmas, *, offsets: dict | None = None, monte_carlo: int 
         lin.jacobian_per_mm, offsets, seed=seed, notes=angle_notes(problem.suspension) + (
             ["grip_limit_mps2: found by search, not by an equation of the graph: no first-order sigma "
              "(the Monte Carlo gives its scatter)"] if car else []),
+        sigmas_pct=dict(tol.sigmas_pct),
     )  # fmt: skip
     _add_weave_values(problem, offsets, tol, result)
     if monte_carlo >= 2:
-        design = problem.with_offsets(offsets)
-        samples = normal_samples(tol, monte_carlo, seed)
+        design, samples = monte_carlo_samples(problem, offsets, tol, monte_carlo, seed)
         if scheduler is None:
             rows = evaluate_offsets(design, samples, convention, progress=progress)
         else:
@@ -531,7 +596,7 @@ def _add_weave_values(problem, offsets: dict, tol: Tolerances, result: Tolerance
     chain = chain_for(problem)
     if chain is None:
         return
-    hp0 = flat_m(problem.with_offsets(offsets).hardpoints_mm)
+    hp0 = problem.design_vector(offsets)
     loop = weave(problem, hp0).values
     guess = G * (loop["ay_at_0Nm_g"] or 0.0)
     if problem.load_case.kind == "vehicle":
@@ -549,8 +614,8 @@ def _add_weave_values(problem, offsets: dict, tol: Tolerances, result: Tolerance
     column = m.vertcat(*q.values())
     values, jac = m.Function("weave_chain", [hp], [column, m.jacobian(column, hp)])(hp0)
     values = m.to_numpy(values).ravel()
-    frame = pd.DataFrame(m.to_numpy(jac) @ corners.get(problem.suspension).offset_matrix() * 1e-3,
-                         index=names, columns=list(offsets_of(problem.suspension)))  # fmt: skip
+    frame = pd.DataFrame(problem.per_variable(m.to_numpy(jac)), index=names,
+                         columns=list(problem.variable_names()))  # fmt: skip
     nominal = {name: loop[name] for name in names}
     result.nominal |= nominal
     result.first_order |= first_order(Linearisation(nominal, frame, False, True), tol)
@@ -572,7 +637,8 @@ def tornado_figure(result: ToleranceResult, path, quantity: str = TORNADO) -> Pa
 
     fo = result.first_order[quantity]
     jac = result.jacobian_per_mm.loc[quantity]
-    delta = {k: float(jac[k]) * s for k, s in result.sigmas_mm.items()}  # change at +1 sigma
+    sigmas = {**result.sigmas_mm, **result.sigmas_pct}
+    delta = {k: float(jac[k]) * s for k, s in sigmas.items()}  # change at +1 sigma
     items = sorted(
         (kv for kv in fo["contributions"].items() if kv[1] > 0), key=lambda kv: kv[1], reverse=True
     )

@@ -51,6 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
+from suspopt.corners.hardpoints import parse_rate_name
 from suspopt.errors import ProblemError, check_int
 from suspopt.model.evaluate import dense_curve, evaluate, finite_or_none
 from suspopt.studies.optimise.nlp import (
@@ -96,6 +97,8 @@ class InverseResult:
     smallest_change: list = field(default_factory=list)
     problem: object = field(repr=False, default=None)
     scatter: dict = field(default_factory=dict)  # with tolerances: see robust.scatter_report
+    # the bushing rates of the design space: {name: {"change_pct": ..., "N_per_mm": ...}}
+    rates: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return {
@@ -103,6 +106,7 @@ class InverseResult:
             "message": self.message,
             "chosen": self.chosen,
             "offsets_mm": self.offsets_mm,
+            **({"bushing_rates": self.rates} if self.rates else {}),
             "hardpoints_mm": {h: list(p) for h, p in self.hardpoints_mm.items()},
             "achieved": self.achieved,
             "optimiser": self.optimiser,
@@ -277,10 +281,11 @@ def _active_set(nlp: TargetNlp, targets: Targets, z, achieved: dict, report: lis
         lo, hi = targets.design_space[name]
         if nlp.lbz[j] == nlp.ubz[j]:
             continue  # a fixed offset holds nothing
+        unit = "value_pct" if parse_rate_name(name) is not None else "value_mm"
         if abs(z[j] - nlp.lbz[j]) <= ACTIVE_TOL:
-            active.append({"bound": name, "at": "min", "value_mm": lo})
+            active.append({"bound": name, "at": "min", unit: lo})
         elif abs(z[j] - nlp.ubz[j]) <= ACTIVE_TOL:
-            active.append({"bound": name, "at": "max", "value_mm": hi})
+            active.append({"bound": name, "at": "max", unit: hi})
     for t in nlp.range_goals:
         got = achieved[t.name]
         for side, b in (("min", t.low), ("max", t.high)):
@@ -298,7 +303,8 @@ def _active_set(nlp: TargetNlp, targets: Targets, z, achieved: dict, report: lis
     return active
 
 
-def _status(forward, all_met: bool, best: dict, report: list, active: list, agree) -> tuple[str, str]:
+def _status(forward, all_met: bool, best: dict, report: list, active: list, agree,
+            unit: str = "mm") -> tuple[str, str]:  # fmt: skip
     """The result's status and the message that explains it."""
     from_start = best["opt"] is None
     if not forward.converged:
@@ -310,7 +316,7 @@ def _status(forward, all_met: bool, best: dict, report: list, active: list, agre
         elif from_start:
             msg += f" by the design of {best['source']} itself (no IPOPT solution did better)"
         elif best["source"].startswith("smallest change"):
-            msg += f", with the smallest change of the hardpoints found ({best['norm_mm']:.4g} mm)"
+            msg += f", with the smallest change of the hardpoints found ({best['norm_mm']:.4g} {unit})"
     else:
         missed = [e["name"] for e in report if not e["met"]]
         status = "unreachable"
@@ -365,7 +371,7 @@ def inverse(problem, targets: Targets, *, starts: int = 8, seed: int = 0, conven
     check_monte_carlo("monte_carlo", monte_carlo)
     tol = None
     if tolerances is not None:
-        tol = as_tolerances(tolerances, problem.suspension)
+        tol = as_tolerances(tolerances, problem)
     nlp = TargetNlp(problem, targets, convention, max_iter, tolerances=tol)
     z0, fwd0, base_inside, pool = _start_pool(nlp, starts, seed)
     attempts = _Attempts(nlp)
@@ -393,9 +399,16 @@ def inverse(problem, targets: Targets, *, starts: int = 8, seed: int = 0, conven
 def _result(problem, targets: Targets, nlp: TargetNlp, best: dict, tol, convention: str, monte_carlo: int,
             mc_seed: int, *, starts: list, iterations: int, smallest: list, t0: float):  # fmt: skip
     """The :class:`InverseResult` of the chosen design, checked by the forward model (and the
-    tolerance analysis)."""
+    tolerance analysis). A design that changes bushing rates is checked on a problem of its own,
+    its bushings scaled (:meth:`~suspopt.io.problem.Problem.with_offsets`), not on the graph's
+    rate inputs."""
     offsets = nlp.offsets(best["z"])
-    forward = evaluate(problem, offsets, convention=convention)
+    moves, changes = problem.split_offsets(offsets)
+    config = problem.with_offsets(offsets)
+    if changes:
+        forward = evaluate(config, convention=convention)
+    else:
+        forward = evaluate(problem, offsets, convention=convention)
     achieved = {**forward.design_factors, **forward.performance}
     agree = _agrees(best, forward, achieved)
     report, all_met = _target_report(targets, achieved)
@@ -414,15 +427,26 @@ def _result(problem, targets: Targets, nlp: TargetNlp, best: dict, tol, conventi
         if agree is not None and opt_sigma:
             agree = agree and all(nlp.sigma_agrees(k, v, sigma[k], achieved[k]) for k, v in opt_sigma.items())
     active = _active_set(nlp, targets, best["z"], achieved, report)
-    status, message = _status(forward, all_met, best, report, active, agree)
-    config = problem.with_offsets(offsets)
+    unit = "mm" if not any(parse_rate_name(k) for k in nlp.names) else "in mm and % of the rates together"
+    status, message = _status(forward, all_met, best, report, active, agree, unit)
     return InverseResult(
-        status=status, message=message, offsets_mm=offsets, hardpoints_mm=dict(config.hardpoints_mm),
+        status=status, message=message, offsets_mm=moves, hardpoints_mm=dict(config.hardpoints_mm),
         achieved=achieved, optimiser={} if best["opt"] is None else dict(best["opt"]), targets=report,
         active=active, starts=starts, iterations=iterations, wall_time_s=round(time.perf_counter() - t0, 3),
         agree=None if agree is None else bool(agree), chosen=best["source"], smallest_change=smallest,
-        problem=config, scatter=scatter,
+        problem=config, scatter=scatter, rates=_rates(config, changes),
     )  # fmt: skip
+
+
+def _rates(config, changes: dict) -> dict:
+    """Each changed bushing rate: its change [%] and the rate it gives [N/mm] (of ``config``, the
+    problem with its bushings scaled)."""
+    by_joint = {b.joint: b for b in config.bushings}
+    out = {}
+    for name, change in changes.items():
+        joint, rate = parse_rate_name(name)
+        out[name] = {"change_pct": change, "N_per_mm": getattr(by_joint[joint], f"{rate}_N_per_mm")}
+    return out
 
 
 def write_outputs(result: InverseResult, base_problem, out_dir) -> list:
@@ -435,7 +459,7 @@ def write_outputs(result: InverseResult, base_problem, out_dir) -> list:
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(json.dumps(result.to_dict(), indent=2, allow_nan=False), out / "inverse.json")
     paths = [out / "inverse.json"]
-    if result.problem is not None and result.offsets_mm:
+    if result.problem is not None and (result.offsets_mm or result.rates):
         note = f"Optimised by suspopt inverse from {base_problem.source}\nstatus: {result.status}"
         write_text_atomic(problem_to_toml(result.problem, note), out / "problem.toml")
         paths.append(out / "problem.toml")

@@ -19,7 +19,7 @@ from suspopt import corners
 from suspopt.core import maths as m
 from suspopt.core.geometry import DESIGN_FACTORS
 from suspopt.core.interrupts import DeferredInterrupts, check_interrupt, pending_signal
-from suspopt.corners.hardpoints import flat_m, offset_column
+from suspopt.corners.hardpoints import offset_column, parse_rate_name
 from suspopt.errors import ProblemError
 from suspopt.model.engine import engine_for
 from suspopt.model.evaluate import finite_or_none
@@ -150,6 +150,9 @@ class TargetNlp:
         # extra: quantities the graph must hold though no target names them (a Pareto front's
         # objectives); tolerances: the hardpoint scatter of the goals with a scatter requirement
         targets = for_suspension(targets, problem.suspension)
+        for name in targets.design_space:
+            if parse_rate_name(name) is not None:
+                problem.check_rate_name(name, f"{targets.source}: design_space.")
         if problem.load_case.kind == "vehicle":
             targets = whole_car_space(targets, problem)
         self.problem = problem
@@ -162,9 +165,13 @@ class TargetNlp:
         self.lbz, self.ubz = lo / self.scale, hi / self.scale
         select = np.zeros((model.n_hp, len(self.names)))
         for j, name in enumerate(self.names):
-            select[:, j] = offset_column(name) * self.scale[j] * 1e-3  # with its followers
-        self.hp0 = flat_m(problem.hardpoints_mm)
-        self.select = select  # scaled offsets -> hardpoint coordinates [m]
+            if parse_rate_name(name) is not None:  # a bushing rate's factor, per % of the rate
+                select[:, j] = problem.design_column(name) * self.scale[j]
+                continue
+            column = offset_column(name)
+            select[: len(column), j] = column * self.scale[j] * 1e-3  # with its followers
+        self.hp0 = problem.design_vector()
+        self.select = select  # scaled offsets and rates -> the design vector (coordinates [m], factors)
         all_goals = targets.targets + targets.constraints
         self.value_goals = [t for t in all_goals if t.is_value]
         self.range_goals = [t for t in all_goals if not t.is_value]
@@ -180,7 +187,7 @@ class TargetNlp:
         if self.robust:
             from suspopt.studies.tolerance import as_tolerances
 
-            self.tol = as_tolerances(tolerances, problem.suspension)
+            self.tol = as_tolerances(tolerances, problem)
         asked = {t.name for t in all_goals} | set(extra)
         check_quantities(model, sorted(asked, key=targets_order(model)), targets.source)
         self.uses_max = bool(asked & set(MAX_QUANTITIES))
@@ -237,7 +244,8 @@ class TargetNlp:
             # `interior` is 1 in the interior form of the maximum and 0 at ay_max
             self.gate = m.msym("interior")
             names = list(dict.fromkeys(t.name for t in self.robust))
-            variance = variance_function(model.engine, convention, names, self.tol.vector_m(), ay_max)
+            sigma_m = self.tol.vector_m(problem.rate_names())
+            variance = variance_function(model.engine, convention, names, sigma_m, ay_max)
             var = variance(hp, variables[1] if self.uses_max else 0.0, self.gate)
             sigma = {
                 k: m.sqrt(var[i] + (SIGMA_FLOOR_REL * self._scale_of(k)) ** 2) for i, k in enumerate(names)

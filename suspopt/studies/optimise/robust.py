@@ -69,7 +69,12 @@ def variance_function(engine, convention: str, names: list, sigma_m: np.ndarray,
         grads.update({k: m.jacobian(v, hp) for k, v in rates.items() if k in names})
     s = m.DM(np.asarray(sigma_m, dtype=float))
     # per coordinate -> per offset: a point's scatter moves its followers too (moves_with)
-    move = m.DM(corners.get(engine.problem.suspension).offset_matrix())
+    move = corners.get(engine.problem.suspension).offset_matrix()
+    rates = len(engine.problem.rate_names())
+    if rates:  # a bushing rate's factor is its own variable
+        move = np.block([[move, np.zeros((len(move), rates))],
+                         [np.zeros((rates, move.shape[1])), np.eye(rates)]])  # fmt: skip
+    move = m.DM(move)
     terms = [(grads[k] @ move).T * s for k in names]
     return m.Function("variances", [hp, a, interior], [m.vertcat(*[m.dot(t, t) for t in terms])])
 
@@ -88,15 +93,15 @@ def scatter_report(problem, offsets, tol, convention, n, seed, report, goals) ->
         evaluate_offsets,
         first_order,
         linearise,
+        monte_carlo_samples,
         monte_carlo_stats,
-        normal_samples,
     )
 
     lin = linearise(problem, offsets, convention)
     fo = first_order(lin, tol)
     rows, stats = None, {}
     if n:
-        rows = evaluate_offsets(problem.with_offsets(offsets), normal_samples(tol, n, seed), convention)
+        rows = evaluate_offsets(*monte_carlo_samples(problem, offsets, tol, n, seed), convention)
         stats = monte_carlo_stats(rows)
         good = rows[rows["converged"].to_numpy(bool)]
     for t, e in zip(goals, report, strict=True):
@@ -128,6 +133,7 @@ def scatter_report(problem, offsets, tol, convention, n, seed, report, goals) ->
     summary = {
         "tolerances": tol.source,
         "sigmas_mm": dict(tol.sigmas_mm),
+        **({"sigmas_pct": dict(tol.sigmas_pct)} if tol.sigmas_pct else {}),
         "maximum_at_ay_max": lin.at_end,
         "linearisation_agrees_with_forward_model": lin.agree,
         "first_order": {k: v["sigma"] for k, v in fo.items()},

@@ -4,11 +4,12 @@ A targets file (TOML) has up to three tables. ``[targets]`` names quantities (de
 steering performance parameters, :data:`QUANTITIES`) with a value to hit (``value``, optional
 ``weight``) or a range to stay in (``min``/``max``); ``[constraints]`` holds ranges only; and
 ``[design_space]`` gives each hardpoint offset the inverse design may move its bounds in mm
-(default: the thesis' eight offsets at +-10 mm). A range may carry a scatter requirement under
-hardpoint tolerances (``sigmas = k``: the band q +- k sigma inside the range; ``sigma_max``).
-Every mistake is one :class:`~suspopt.errors.ProblemError` that names the file and the key.
-:mod:`suspopt.studies.optimise.inverse` solves for them; :mod:`suspopt.studies.optimise.pareto`
-reuses them as constraints.
+(default: the thesis' eight offsets at +-10 mm), and each bushing rate it may change
+(``h1_radial_pct``, for a problem with that bushing) its bounds in % of the file's rate. A range
+may carry a scatter requirement under hardpoint tolerances (``sigmas = k``: the band q +- k sigma
+inside the range; ``sigma_max``). Every mistake is one :class:`~suspopt.errors.ProblemError` that
+names the file and the key. :mod:`suspopt.studies.optimise.inverse` solves for them;
+:mod:`suspopt.studies.optimise.pareto` reuses them as constraints.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import difflib
 import math
 from dataclasses import dataclass
 
-from suspopt.corners.hardpoints import ALL_OFFSETS, THESIS_FACTORS, parse_offset_name
+from suspopt.corners.hardpoints import ALL_OFFSETS, THESIS_FACTORS, parse_offset_name, parse_rate_name
 from suspopt.errors import ProblemError
 from suspopt.io.files import read_toml_file
 from suspopt.model.performance import QUANTITIES
@@ -25,6 +26,7 @@ from suspopt.model.vehicle import VEHICLE_PERFORMANCE
 from suspopt.model.weave import AXLE_CHARACTERISTIC, CHARACTERISTIC
 
 DEFAULT_RANGE_MM = 10.0  # half-width of a design-space offset the file does not bound
+MAX_RATE_PCT = 900.0  # a bushing rate's upper bound in a design space: ten times the file's rate
 FEAS_TOL = 1e-6  # scaled constraint violation accepted as feasible
 # every name a file may give: the problem's load case says which of them it has (nlp.check_quantities)
 CAR_ONLY = tuple(n for n in VEHICLE_PERFORMANCE if n not in QUANTITIES)
@@ -301,21 +303,33 @@ def targets_from_dict(doc: dict, source: str = "<memory>", require_targets: bool
             raise ProblemError("targets: no targets given")
         space = {f: (-DEFAULT_RANGE_MM, DEFAULT_RANGE_MM) for f in THESIS_FACTORS}
         for name, bounds in _table(doc, "design_space", "offsets and their [low, high] in mm").items():
-            try:
-                parse_offset_name(name)
-            except ProblemError:
-                raise ProblemError(
-                    f"design_space.{name}: not an offset name (hN_dx_mm, hN_dy_mm, hN_dz_mm)"
-                    f"{did_you_mean(name, ALL_OFFSETS)}"
-                ) from None
+            rate = parse_rate_name(name) is not None  # a bushing rate's change [%]: the problem checks it
+            if not rate:
+                try:
+                    parse_offset_name(name)
+                except ProblemError:
+                    raise ProblemError(
+                        f"design_space.{name}: not an offset name (hN_dx_mm, hN_dy_mm, hN_dz_mm) nor a "
+                        f"bushing rate (JOINT_radial_pct, JOINT_axial_pct){did_you_mean(name, ALL_OFFSETS)}"
+                    ) from None
+            unit = "% of the rate" if rate else "mm"
             ok = isinstance(bounds, list) and len(bounds) == 2
             ok = ok and all(_is_number(b) for b in bounds)
             if not ok:
-                raise ProblemError(f"design_space.{name}: expected [low, high] in mm, got {bounds!r}")
+                raise ProblemError(f"design_space.{name}: expected [low, high] in {unit}, got {bounds!r}")
             lo, hi = float(bounds[0]), float(bounds[1])
             if lo > hi:
                 raise ProblemError(f"design_space.{name}: empty range, low = {lo:g} > high = {hi:g}")
-            if max(abs(lo), abs(hi)) > 50:
+            if rate and lo <= -100:
+                raise ProblemError(
+                    f"design_space.{name}: low = {lo:g} % would take the rate to or below zero; "
+                    "give low > -100"
+                )
+            if rate and hi > MAX_RATE_PCT:
+                raise ProblemError(
+                    f"design_space.{name}: high = {hi:g} % is beyond {MAX_RATE_PCT:g} % (ten times the rate)"
+                )
+            if not rate and max(abs(lo), abs(hi)) > 50:
                 raise ProblemError(f"design_space.{name}: bounds beyond +-50 mm leave the model's validity")
             space[name] = (lo, hi)
         named = tuple(_table(doc, "design_space", "offsets and their [low, high] in mm"))
@@ -335,8 +349,9 @@ def for_suspension(targets: Targets, suspension: str) -> Targets:
 
     from suspopt.corners.hardpoints import check_offsets_fit, default_factors
 
+    moves = [k for k in targets.design_space if parse_rate_name(k) is None]  # the rates: TargetNlp
     if default_factors(suspension) == THESIS_FACTORS:
-        check_offsets_fit(targets.design_space, suspension, f"{targets.source}: design_space")
+        check_offsets_fit(moves, suspension, f"{targets.source}: design_space")
         return targets
     default = (-DEFAULT_RANGE_MM, DEFAULT_RANGE_MM)
     space = {f: default for f in default_factors(suspension)}
@@ -344,7 +359,7 @@ def for_suspension(targets: Targets, suspension: str) -> Targets:
         k: v for k, v in targets.design_space.items()
         if k in targets.named_space or not (k in THESIS_FACTORS and v == default)
     }  # fmt: skip
-    check_offsets_fit(named, suspension, f"{targets.source}: design_space")
+    check_offsets_fit([k for k in named if k in moves], suspension, f"{targets.source}: design_space")
     space.update(named)
     return replace(targets, design_space=space)
 
