@@ -1,0 +1,240 @@
+"""Bushing rates as design variables and tolerances (docs/model.md §12.8): the design vector, the
+graph against problems with their bushings scaled, the Jacobian's rate columns, the scatter, the
+inverse design on rates only, and the messages for bad names and bounds."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import suspopt
+from suspopt.cli.common import offset_problem, parse_offsets
+from suspopt.corners.compliance import Bushing, CompliantCorner
+from suspopt.corners.hardpoints import flat_m
+from suspopt.errors import ProblemError
+from suspopt.io.problem import problem_from_dict
+from suspopt.model.axle import AxleGraph
+from suspopt.studies.optimise.inverse import inverse
+from suspopt.studies.optimise.targets import targets_from_dict
+from suspopt.studies.tolerance import linearise, tolerance, tolerances_from_dict
+from tests.test_compliance import DW_BUSHINGS
+
+ROOT = Path(__file__).resolve().parents[1]
+BUSHED = ROOT / "problems" / "thesis_mcpherson_bushings.toml"
+LOTUS = ROOT / "problems" / "lotus_double_wishbone.toml"
+VEHICLE = ROOT / "problems" / "thesis_vehicle.toml"
+# a change of several rates at once: stiffer, softer, both of a bushing, one of another
+CHANGES = {"h1_radial_pct": 40.0, "h1_axial_pct": -30.0, "h2_radial_pct": 20.0, "h4_radial_pct": 150.0,
+           "h7_axial_pct": -50.0}  # fmt: skip
+FIXED = {f"{h}_d{c}_mm": [0.0, 0.0] for h, cs in (("h3", "xyz"), ("h4", "xyz"), ("h8", "xy")) for c in cs}
+
+
+@pytest.fixture(scope="module")
+def bushed():
+    return suspopt.load_problem(BUSHED)
+
+
+def by_hand(problem, changes):
+    """The problem with its bushings' rates changed by ``changes`` [%], written out rate by rate."""
+    out = []
+    for b in problem.bushings:
+        radial = b.radial_N_per_mm * (1 + changes.get(f"{b.joint}_radial_pct", 0.0) / 100)
+        axial = b.axial_N_per_mm * (1 + changes.get(f"{b.joint}_axial_pct", 0.0) / 100)
+        out.append(Bushing(b.joint, radial, axial, b.axis))
+    return replace(problem, bushings=tuple(out))
+
+
+def test_without_bushings_the_design_vector_is_the_hardpoints():
+    """No bushings (or a whole car, whose corners take no rate variables yet): no rate names, the
+    design vector is flat_m bit for bit and the graph's input is the 3 x points coordinates."""
+    for problem in (suspopt.load_problem(), suspopt.load_problem(LOTUS)):
+        assert problem.rate_names() == ()
+        assert np.array_equal(problem.design_vector(), flat_m(problem.hardpoints_mm))
+        moved = problem.design_vector({"h3_dz_mm": 5.0} if problem.suspension == "mcpherson"
+                                      else {"lower_ball_joint_dz_mm": 5.0})  # fmt: skip
+        assert np.array_equal(moved, flat_m(problem.with_offsets(
+            {"h3_dz_mm": 5.0} if problem.suspension == "mcpherson" else {"lower_ball_joint_dz_mm": 5.0}
+        ).hardpoints_mm))  # fmt: skip
+        assert AxleGraph(problem).n_hp == len(flat_m(problem.hardpoints_mm))
+
+
+def test_the_design_vector_holds_one_factor_per_rate(bushed):
+    names = bushed.rate_names()
+    assert names == ("h1_radial_pct", "h1_axial_pct", "h2_radial_pct", "h2_axial_pct", "h4_radial_pct",
+                     "h4_axial_pct", "h7_radial_pct", "h7_axial_pct")  # fmt: skip
+    hp = bushed.design_vector(CHANGES)
+    assert len(hp) == 24 + 8 == AxleGraph(bushed).n_hp
+    assert np.array_equal(hp[:24], flat_m(bushed.hardpoints_mm))
+    assert hp[24:] == pytest.approx([1.4, 0.7, 1.2, 1.0, 2.5, 1.0, 1.0, 0.5], rel=1e-15)
+
+
+@pytest.mark.parametrize("kind", ["mcpherson", "double_wishbone"])
+def test_factors_scale_each_coordinate_rate(bushed, kind):
+    """A corner's coordinate rates at factors f are those of its bushings scaled by f; a wishbone's
+    shared axial coordinate has k_ax,front f_front + k_ax,rear f_rear [N/m]."""
+    problem = bushed if kind == "mcpherson" else replace(suspopt.load_problem(LOTUS), bushings=DW_BUSHINGS)
+    corner = AxleGraph(replace(problem, bushings=())).corner
+    factors = np.linspace(0.5, 2.0, 2 * len(problem.bushings))
+    changes = {n: 100 * (f - 1) for n, f in zip(problem.rate_names(), factors, strict=True)}
+    with_factors = CompliantCorner(corner, problem.bushings, factors).coordinates
+    scaled = CompliantCorner(corner, by_hand(problem, changes).bushings).coordinates
+    assert [c[0] for c in with_factors] == [c[0] for c in scaled]
+    for (name, k, _), (_, k_scaled, _) in zip(with_factors, scaled, strict=True):
+        assert k == pytest.approx(k_scaled, rel=1e-14), name
+    front, rear = problem.bushings[0], problem.bushings[1]
+    shared = dict((c[0], c[1]) for c in with_factors)["_".join((front.joint, rear.joint)) + "_axial"]
+    assert shared == pytest.approx(1e3 * (front.axial_N_per_mm * factors[1] + rear.axial_N_per_mm * factors[3]))
+
+
+def test_the_graph_at_factors_is_the_problem_with_its_bushings_scaled(bushed):
+    """evaluate(problem, rate changes) runs the problem's graph at the factor vector; the problem
+    with its bushings scaled by hand, evaluated on its own graph (factors 1), gives the same curve
+    and performance to 1e-12 relative; and the change is not nil."""
+    on_graph = suspopt.evaluate(bushed, CHANGES)
+    own = by_hand(bushed, CHANGES)
+    alone = suspopt.evaluate(own)
+    assert np.all(own.design_vector()[24:] == 1.0)
+    assert on_graph.converged and alone.converged
+    for k, v in alone.performance.items():
+        assert on_graph.performance[k] == pytest.approx(v, rel=1e-12, abs=1e-12), k
+    for col in ("rack_force_N", "slip_deg", "travel_outer_mm", "strut_outer_mm"):
+        np.testing.assert_allclose(on_graph.curve[col], alone.curve[col], rtol=1e-12, atol=1e-12, err_msg=col)
+    base = suspopt.evaluate(bushed).performance["max_rack_force_N"]
+    assert abs(on_graph.performance["max_rack_force_N"] - base) > 0.1  # N
+    assert suspopt.evaluate(bushed.with_offsets(CHANGES)).performance == alone.performance
+
+
+def test_rate_columns_are_central_differences_of_the_forward_model(bushed):
+    """The Jacobian's rate columns [per %] by AD through the compliant rootfinder and the nested
+    maximum equal central differences (+-0.1 %) of problems with that rate scaled, each evaluated on
+    its own, to 1e-5; a rate moves no design factor (those are geometry) at all."""
+    lin = linearise(bushed)
+    assert lin.agree
+    jac = lin.jacobian_per_mm
+    assert list(jac.columns[-8:]) == list(bushed.rate_names())
+    step = 0.1
+    quantities = ("max_rack_force_N", "ay_at_max_mps2", "on_centre_rate_N_per_mps2")
+    for name in ("h1_radial_pct", "h2_radial_pct", "h4_axial_pct", "h7_axial_pct"):
+        up = suspopt.evaluate(by_hand(bushed, {name: step})).performance
+        down = suspopt.evaluate(by_hand(bushed, {name: -step})).performance
+        for q in quantities:
+            diff = (up[q] - down[q]) / (2 * step)
+            assert jac.loc[q, name] == pytest.approx(diff, rel=1e-5, abs=1e-9 * abs(lin.nominal[q])), (name, q)
+        assert abs(jac.loc["max_rack_force_N", name]) > 1e-3  # N per %: the rate matters
+        assert (jac.loc[["castor_deg", "kpi_deg", "scrub_radius_mm"], name] == 0).all()
+
+
+@pytest.mark.slow
+def test_first_order_sigma_of_rates_against_a_monte_carlo(bushed):
+    """Rate-only tolerances (10 % on three rates, no coordinate scatter): the first-order sigma of
+    the maximum rack force against the sample sigma of 400 normal samples. The sample sigma's own
+    standard error is sigma / sqrt(2 (n - 1)) = 3.5 %; they must agree within four of it (14 %)."""
+    tol = tolerances_from_dict(
+        {"tolerances": {"h1_radial_pct": 10.0, "h2_radial_pct": 10.0, "h7_axial_pct": 10.0}}, bushed
+    )
+    assert set(tol.sigmas_mm.values()) == {0.0}
+    n = 400
+    result = tolerance(bushed, tol, monte_carlo=n, seed=3)
+    fo = result.first_order["max_rack_force_N"]
+    assert fo["sigma"] > 0.1  # N
+    shares = fo["contributions"]
+    assert sum(shares[k] for k in ("h1_radial_pct", "h2_radial_pct", "h7_axial_pct")) == pytest.approx(1.0)
+    assert result.failed_samples == 0
+    mc = result.monte_carlo["max_rack_force_N"]
+    assert mc["samples"] == n
+    assert mc["sigma"] / fo["sigma"] == pytest.approx(1.0, abs=4 / math.sqrt(2 * (n - 1)))
+    assert "h1_radial_pct" in result.table() or "h7_axial_pct" in result.table()
+    assert result.to_dict()["sigmas_pct"]["h1_radial_pct"] == 10.0
+
+
+def test_inverse_on_rates_only_reaches_a_force_between_rigid_and_compliant(bushed):
+    """The compliant axle's maximum rack force lies above the rigid one's; stiffer bushings move
+    it toward the rigid value, so a target between the two is reached by stiffening. With only two
+    rates in the design space the inverse design meets it, and a problem with the reported rates
+    [N/mm], written out by hand, gives that force on its own graph."""
+    rigid = suspopt.evaluate(replace(bushed, bushings=())).performance["max_rack_force_N"]
+    soft = suspopt.evaluate(bushed).performance["max_rack_force_N"]
+    assert rigid < soft
+    target = rigid + 0.55 * (soft - rigid)
+    doc = {"targets": {"max_rack_force_N": target},
+           "design_space": {**FIXED, "h1_radial_pct": [0.0, 300.0], "h7_axial_pct": [0.0, 300.0]}}  # fmt: skip
+    result = inverse(bushed, targets_from_dict(doc, "rates.toml"), starts=2)
+    assert result.status == "solved", result.message
+    assert result.agree
+    assert set(result.rates) == {"h1_radial_pct", "h7_axial_pct"}
+    assert all(v["change_pct"] > 0 for v in result.rates.values())  # stiffer
+    assert result.achieved["max_rack_force_N"] == pytest.approx(target, rel=1e-3)
+    rates = {b.joint: b for b in bushed.bushings}
+    rates["h1"] = replace(rates["h1"], radial_N_per_mm=result.rates["h1_radial_pct"]["N_per_mm"])
+    rates["h7"] = replace(rates["h7"], axial_N_per_mm=result.rates["h7_axial_pct"]["N_per_mm"])
+    assert rates["h1"].radial_N_per_mm == pytest.approx(6000.0 * (1 + result.rates["h1_radial_pct"]["change_pct"] / 100))
+    again = suspopt.evaluate(replace(bushed, bushings=tuple(rates.values()))).performance["max_rack_force_N"]
+    assert again == pytest.approx(result.achieved["max_rack_force_N"], rel=1e-9)
+    assert [b.radial_N_per_mm for b in result.problem.bushings][0] == rates["h1"].radial_N_per_mm
+
+
+def _message(call) -> str:
+    with pytest.raises(ProblemError) as info:
+        call()
+    return str(info.value)
+
+
+def test_bad_rate_names_and_bounds_are_named(bushed):
+    thesis = suspopt.load_problem()
+    space = {"targets": {"max_rack_force_N": 1850.0}}
+    # a bound that takes the rate to zero, in the targets file
+    msg = _message(lambda: targets_from_dict({**space, "design_space": {"h1_radial_pct": [-100, 20]}}, "t.toml"))
+    assert "t.toml" in msg and "design_space.h1_radial_pct" in msg and "-100" in msg
+    # a joint without a bushing: the file, the key and the rates there are
+    targets = targets_from_dict({**space, "design_space": {"h5_radial_pct": [0, 20]}}, "t.toml")
+    msg = _message(lambda: inverse(bushed, targets, starts=1))
+    assert "t.toml" in msg and "design_space.h5_radial_pct" in msg and "h7_axial_pct" in msg
+    # no bushings at all
+    targets = targets_from_dict({**space, "design_space": {"h1_radial_pct": [0, 20]}}, "t.toml")
+    msg = _message(lambda: inverse(thesis, targets, starts=1))
+    assert "design_space.h1_radial_pct" in msg and "no bushings" in msg
+    # a tolerances file
+    msg = _message(lambda: tolerances_from_dict({"tolerances": {"h5_axial_pct": 5}}, bushed, "tol.toml"))
+    assert "tol.toml" in msg and "tolerances.h5_axial_pct" in msg and "h1_radial_pct" in msg
+    msg = _message(lambda: tolerances_from_dict({"tolerances": {"h1_axial_pct": -5}}, bushed, "tol.toml"))
+    assert "tolerances.h1_axial_pct" in msg
+    # --offset
+    msg = _message(lambda: parse_offsets(["h5_radial_pct=5"], bushed))
+    assert msg.startswith("--offset h5_radial_pct") and "h4_axial_pct" in msg
+    msg = _message(lambda: parse_offsets(["h1_radial_pct=-100"], bushed))
+    assert msg.startswith("--offset h1_radial_pct") and "-100" in msg
+    assert offset_problem(bushed, ["h1_radial_pct=20"]).bushings[0].radial_N_per_mm == pytest.approx(7200.0)
+    # a sweep takes no rate as a factor
+    from suspopt.studies.sweep.run import factors_for
+
+    msg = _message(lambda: factors_for(bushed, ["h1_radial_pct"]))
+    assert "h1_radial_pct" in msg and "bushing rate" in msg
+
+
+def test_a_whole_car_refuses_rate_names():
+    doc = tomllib.loads(VEHICLE.read_text("utf-8"))
+    doc["bushings"] = {"h1": {"radial_N_per_mm": 6000.0, "axial_N_per_mm": 1000.0}}
+    car = problem_from_dict(doc, "car.toml")
+    assert car.rate_names() == ()
+    assert np.array_equal(car.design_vector(), flat_m(car.hardpoints_mm))
+    msg = _message(lambda: car.with_offsets({"h1_radial_pct": 10.0}))
+    assert "h1_radial_pct" in msg and "not yet for a whole car" in msg
+    msg = _message(lambda: parse_offsets(["h1_axial_pct=10"], car))
+    assert msg.startswith("--offset h1_axial_pct") and "not yet for a whole car" in msg
+
+
+def test_hardpoint_rows_take_rate_columns(bushed):
+    """The Monte Carlo's rows: a rate column [%] moves only its factor, by change / 100."""
+    from suspopt.studies.sweep.chunks import hardpoint_rows
+
+    rows = hardpoint_rows(bushed, pd.DataFrame({"h3_dz_mm": [0.0, 2.0], "h4_axial_pct": [10.0, -20.0]}))
+    base = bushed.design_vector()
+    assert rows[0, 24 + 5] == pytest.approx(1.1) and rows[1, 24 + 5] == pytest.approx(0.8)
+    assert rows[1, 8] == pytest.approx(base[8] + 2e-3)
+    np.testing.assert_array_equal(np.delete(rows[0], 24 + 5), np.delete(base, 24 + 5))
