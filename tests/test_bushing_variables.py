@@ -89,7 +89,8 @@ def test_factors_scale_each_coordinate_rate(bushed, kind):
         assert k == pytest.approx(k_scaled, rel=1e-14), name
     front, rear = problem.bushings[0], problem.bushings[1]
     shared = dict((c[0], c[1]) for c in with_factors)["_".join((front.joint, rear.joint)) + "_axial"]
-    assert shared == pytest.approx(1e3 * (front.axial_N_per_mm * factors[1] + rear.axial_N_per_mm * factors[3]))
+    hand = 1e3 * (front.axial_N_per_mm * factors[1] + rear.axial_N_per_mm * factors[3])
+    assert shared == pytest.approx(hand, rel=1e-14)
 
 
 def test_the_graph_at_factors_is_the_problem_with_its_bushings_scaled(bushed):
@@ -104,7 +105,8 @@ def test_the_graph_at_factors_is_the_problem_with_its_bushings_scaled(bushed):
     for k, v in alone.performance.items():
         assert on_graph.performance[k] == pytest.approx(v, rel=1e-12, abs=1e-12), k
     for col in ("rack_force_N", "slip_deg", "travel_outer_mm", "strut_outer_mm"):
-        np.testing.assert_allclose(on_graph.curve[col], alone.curve[col], rtol=1e-12, atol=1e-12, err_msg=col)
+        np.testing.assert_allclose(on_graph.curve[col], alone.curve[col], rtol=1e-12, atol=1e-12,
+                                   err_msg=col)  # fmt: skip
     base = suspopt.evaluate(bushed).performance["max_rack_force_N"]
     assert abs(on_graph.performance["max_rack_force_N"] - base) > 0.1  # N
     assert suspopt.evaluate(bushed.with_offsets(CHANGES)).performance == alone.performance
@@ -125,7 +127,8 @@ def test_rate_columns_are_central_differences_of_the_forward_model(bushed):
         down = suspopt.evaluate(by_hand(bushed, {name: -step})).performance
         for q in quantities:
             diff = (up[q] - down[q]) / (2 * step)
-            assert jac.loc[q, name] == pytest.approx(diff, rel=1e-5, abs=1e-9 * abs(lin.nominal[q])), (name, q)
+            floor = 1e-9 * abs(lin.nominal[q])
+            assert jac.loc[q, name] == pytest.approx(diff, rel=1e-5, abs=floor), (name, q)
         assert abs(jac.loc["max_rack_force_N", name]) > 1e-3  # N per %: the rate matters
         assert (jac.loc[["castor_deg", "kpi_deg", "scrub_radius_mm"], name] == 0).all()
 
@@ -163,7 +166,8 @@ def test_inverse_on_rates_only_reaches_a_force_between_rigid_and_compliant(bushe
     assert rigid < soft
     target = rigid + 0.55 * (soft - rigid)
     doc = {"targets": {"max_rack_force_N": target},
-           "design_space": {**FIXED, "h1_radial_pct": [0.0, 300.0], "h7_axial_pct": [0.0, 300.0]}}  # fmt: skip
+           "design_space": {**FIXED, "h1_radial_pct": [0.0, 300.0],
+                            "h7_axial_pct": [0.0, 300.0]}}  # fmt: skip
     result = inverse(bushed, targets_from_dict(doc, "rates.toml"), starts=2)
     assert result.status == "solved", result.message
     assert result.agree
@@ -173,7 +177,8 @@ def test_inverse_on_rates_only_reaches_a_force_between_rigid_and_compliant(bushe
     rates = {b.joint: b for b in bushed.bushings}
     rates["h1"] = replace(rates["h1"], radial_N_per_mm=result.rates["h1_radial_pct"]["N_per_mm"])
     rates["h7"] = replace(rates["h7"], axial_N_per_mm=result.rates["h7_axial_pct"]["N_per_mm"])
-    assert rates["h1"].radial_N_per_mm == pytest.approx(6000.0 * (1 + result.rates["h1_radial_pct"]["change_pct"] / 100))
+    change = result.rates["h1_radial_pct"]["change_pct"]
+    assert rates["h1"].radial_N_per_mm == pytest.approx(6000.0 * (1 + change / 100), rel=1e-14)
     again = suspopt.evaluate(replace(bushed, bushings=tuple(rates.values()))).performance["max_rack_force_N"]
     assert again == pytest.approx(result.achieved["max_rack_force_N"], rel=1e-9)
     assert [b.radial_N_per_mm for b in result.problem.bushings][0] == rates["h1"].radial_N_per_mm
@@ -189,7 +194,8 @@ def test_bad_rate_names_and_bounds_are_named(bushed):
     thesis = suspopt.load_problem()
     space = {"targets": {"max_rack_force_N": 1850.0}}
     # a bound that takes the rate to zero, in the targets file
-    msg = _message(lambda: targets_from_dict({**space, "design_space": {"h1_radial_pct": [-100, 20]}}, "t.toml"))
+    bad = {**space, "design_space": {"h1_radial_pct": [-100, 20]}}
+    msg = _message(lambda: targets_from_dict(bad, "t.toml"))
     assert "t.toml" in msg and "design_space.h1_radial_pct" in msg and "-100" in msg
     # a joint without a bushing: the file, the key and the rates there are
     targets = targets_from_dict({**space, "design_space": {"h5_radial_pct": [0, 20]}}, "t.toml")
