@@ -309,8 +309,9 @@ def targets_from_dict(doc: dict, source: str = "<memory>", require_targets: bool
                     parse_offset_name(name)
                 except ProblemError:
                     raise ProblemError(
-                        f"design_space.{name}: not an offset name (hN_dx_mm, hN_dy_mm, hN_dz_mm) nor a "
-                        f"bushing rate (JOINT_radial_pct, JOINT_axial_pct){did_you_mean(name, ALL_OFFSETS)}"
+                        f"design_space.{name}: not an offset name (hN_dx_mm, hN_dy_mm, hN_dz_mm)"
+                        f"{did_you_mean(name, ALL_OFFSETS)} (nor a bushing rate, JOINT_radial_pct or "
+                        "JOINT_axial_pct)"
                     ) from None
             unit = "% of the rate" if rate else "mm"
             ok = isinstance(bounds, list) and len(bounds) == 2
