@@ -94,7 +94,8 @@ def global_indices(evaluate_rows, names, ranges_mm, n: int = 512, seed: int = 0)
 
 
 def local_sensitivities(engine, problem, offsets=None, ay_star: float | None = None) -> pd.DataFrame:
-    """Exact d SPP / d hardpoint coordinate [unit per mm] at a design; rows SPPs, columns offsets.
+    """Exact d SPP / d hardpoint coordinate [unit per mm] at a design; rows SPPs, columns offsets
+    (and, with bushings, d SPP / d rate [unit per % of the rate], columns the rate names).
 
     ``ay_star`` is the ay of the maximum at this design (from :func:`~suspopt.model.evaluate.evaluate`).
     """

@@ -427,7 +427,7 @@ def _result(problem, targets: Targets, nlp: TargetNlp, best: dict, tol, conventi
         if agree is not None and opt_sigma:
             agree = agree and all(nlp.sigma_agrees(k, v, sigma[k], achieved[k]) for k, v in opt_sigma.items())
     active = _active_set(nlp, targets, best["z"], achieved, report)
-    unit = "mm" if not any(parse_rate_name(k) for k in nlp.names) else "in mm and % of the rates together"
+    unit = "mm" if not any(parse_rate_name(k) for k in nlp.names) else "mm and % of the rates together"
     status, message = _status(forward, all_met, best, report, active, agree, unit)
     return InverseResult(
         status=status, message=message, offsets_mm=moves, hardpoints_mm=dict(config.hardpoints_mm),
