@@ -244,3 +244,20 @@ def test_hardpoint_rows_take_rate_columns(bushed):
     assert rows[0, 24 + 5] == pytest.approx(1.1) and rows[1, 24 + 5] == pytest.approx(0.8)
     assert rows[1, 8] == pytest.approx(base[8] + 2e-3)
     np.testing.assert_array_equal(np.delete(rows[0], 24 + 5), np.delete(base, 24 + 5))
+
+
+@pytest.mark.slow
+def test_a_robust_inverse_takes_the_rate_tolerances(bushed):
+    """A band of two sigmas under 10 % rate tolerances: the NLP's first-order sigma (its variance
+    function, with the rate columns) equals the tolerance analysis' at the chosen design to 1e-9,
+    the band lies inside the range, and the sigma is not nil."""
+    doc = {"targets": {"max_rack_force_N": {"min": 1846.0, "max": 1849.5, "sigmas": 2}},
+           "design_space": {**FIXED, "h1_radial_pct": [0.0, 300.0], "h7_axial_pct": [0.0, 300.0]}}  # fmt: skip
+    tol = {"h1_radial_pct": 10.0, "h7_axial_pct": 10.0, "h2_radial_pct": 10.0}
+    targets = targets_from_dict(doc, "robust.toml")
+    result = inverse(bushed, targets, starts=2, tolerances=tol, monte_carlo=0)
+    assert result.status == "solved", result.message
+    e = result.targets[0]
+    assert e["sigma"] > 0.1  # N
+    assert e["sigma_optimiser"] == pytest.approx(e["sigma"], rel=1e-9)
+    assert 1846.0 <= e["band"][0] and e["band"][1] <= 1849.5
