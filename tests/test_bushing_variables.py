@@ -252,7 +252,8 @@ def test_a_robust_inverse_takes_the_rate_tolerances(bushed):
     function, with the rate columns) equals the tolerance analysis' at the chosen design to 1e-9,
     the band lies inside the range, and the sigma is not nil."""
     doc = {"targets": {"max_rack_force_N": {"min": 1846.0, "max": 1849.5, "sigmas": 2}},
-           "design_space": {**FIXED, "h1_radial_pct": [0.0, 300.0], "h7_axial_pct": [0.0, 300.0]}}  # fmt: skip
+           "design_space": {**FIXED, "h1_radial_pct": [0.0, 300.0],
+                            "h7_axial_pct": [0.0, 300.0]}}  # fmt: skip
     tol = {"h1_radial_pct": 10.0, "h7_axial_pct": 10.0, "h2_radial_pct": 10.0}
     targets = targets_from_dict(doc, "robust.toml")
     result = inverse(bushed, targets, starts=2, tolerances=tol, monte_carlo=0)
