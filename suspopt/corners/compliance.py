@@ -33,6 +33,7 @@ from dataclasses import dataclass, replace
 
 from suspopt.core import maths as m
 from suspopt.core.validate import check_keys, finite
+from suspopt.corners.base import quaternion_matrix
 from suspopt.errors import ProblemError
 
 # body-side joints a bushing may sit in, per corner type, and what each is
@@ -58,7 +59,8 @@ PIVOTS = {
     "mcpherson": (("h1", "h2"),),
     "double_wishbone": (("lower_front_pivot", "lower_rear_pivot"), ("upper_front_pivot", "upper_rear_pivot")),
 }
-BUSHING_KEYS = {"radial_N_per_mm", "axial_N_per_mm", "axis"}
+BUSHING_KEYS = {"radial_N_per_mm", "axial_N_per_mm", "axis", "torsional_Nm_per_deg", "conical_Nm_per_deg"}
+ROTATIONAL = ("torsional_Nm_per_deg", "conical_Nm_per_deg")
 RATES = ("radial", "axial")  # a bushing's two rates, in the order of the design vector's factors
 LOAD_SIZE = 9  # force at the contact point (3) [N], force at the wheel centre (3) [N], moment (3) [N m]
 FORCE_SCALE_N = 1e3  # the force equations are written in kN so that every residual is of order 1e-3
@@ -73,15 +75,17 @@ class Bushing:
     radial_N_per_mm: float
     axial_N_per_mm: float
     axis: tuple | None = None
+    torsional_Nm_per_deg: float = 0.0  # about the axis (a wishbone pivot's: the wishbone's swing)
+    conical_Nm_per_deg: float = 0.0  # about either radial direction (the link's tilt)
 
     def __post_init__(self):
-        for key in ("radial_N_per_mm", "axial_N_per_mm"):
+        for key in ("radial_N_per_mm", "axial_N_per_mm", *ROTATIONAL):
             value = getattr(self, key)
             number = isinstance(value, int | float) and not isinstance(value, bool)
-            if not number or not math.isfinite(value) or value <= 0:
-                raise ProblemError(
-                    f"bushings.{self.joint}.{key}: must be a finite rate > 0 N/mm, got {value!r}"
-                )
+            rotational = key in ROTATIONAL
+            if not number or not math.isfinite(value) or value < 0 or (value == 0 and not rotational):
+                what = "a finite rate >= 0 N·m/deg" if rotational else "a finite rate > 0 N/mm"
+                raise ProblemError(f"bushings.{self.joint}.{key}: must be {what}, got {value!r}")
         if self.axis is not None:
             if len(self.axis) != 3 or not all(math.isfinite(c) for c in self.axis):
                 raise ProblemError(f"bushings.{self.joint}.axis: expected [x, y, z], got {list(self.axis)!r}")
@@ -89,11 +93,18 @@ class Bushing:
                 raise ProblemError(f"bushings.{self.joint}.axis: must not be the zero vector")
 
     def scaled(self, factor: float, axial: float | None = None) -> Bushing:
-        """The same bushing with its radial rate times ``factor`` and its axial rate times ``axial``
-        (default: ``factor`` too)."""
+        """The same bushing with its radial rate times ``factor`` and its axial rate times ``axial``;
+        without ``axial`` every rate (rotational ones too) times ``factor``."""
+        turn = factor if axial is None else 1.0
         axial = factor if axial is None else axial
         return replace(self, radial_N_per_mm=self.radial_N_per_mm * factor,
-                       axial_N_per_mm=self.axial_N_per_mm * axial)  # fmt: skip
+                       axial_N_per_mm=self.axial_N_per_mm * axial,
+                       torsional_Nm_per_deg=self.torsional_Nm_per_deg * turn,
+                       conical_Nm_per_deg=self.conical_Nm_per_deg * turn)  # fmt: skip
+
+    @property
+    def rotational(self) -> bool:
+        return self.torsional_Nm_per_deg > 0 or self.conical_Nm_per_deg > 0
 
 
 def rate_names(bushings) -> tuple:
@@ -118,6 +129,18 @@ def check_bushings(bushings, suspension: str, label: str) -> None:
             raise ProblemError(
                 f"bushings.{b.joint}.axis: a wishbone pivot's axis is the pivot axis; leave it out"
             )
+        if not _pair_of(b.joint, suspension):
+            if b.joint == "h4" and b.torsional_Nm_per_deg:
+                raise ProblemError(
+                    "bushings.h4.torsional_Nm_per_deg: the top mount's bearing lets the strut turn as the "
+                    "wheel steers; give its conical rate only"
+                )
+            if b.joint != "h4" and b.rotational:
+                key = "torsional_Nm_per_deg" if b.torsional_Nm_per_deg else "conical_Nm_per_deg"
+                raise ProblemError(
+                    f"bushings.{b.joint}.{key}: rotational rates are taken at the wishbone pivots (torsional "
+                    "and conical) and the strut top mount h4 (conical); this joint stays a ball joint"
+                )
         seen.add(b.joint)
 
 
@@ -142,7 +165,8 @@ def bushings_from_toml(table, iso8855: bool, where: str = "bushings") -> tuple:
             axis = tuple(finite(f"{where}.{joint}.axis[{c}]", v) for c, v in zip("xyz", axis, strict=True))
             axis = (-axis[0], -axis[1], axis[2]) if iso8855 else axis
         try:
-            out.append(Bushing(str(joint), spec["radial_N_per_mm"], spec["axial_N_per_mm"], axis))
+            turns = {k: spec[k] for k in ROTATIONAL if k in spec}
+            out.append(Bushing(str(joint), spec["radial_N_per_mm"], spec["axial_N_per_mm"], axis, **turns))
         except ProblemError as exc:  # Bushing names its keys bushings.JOINT.KEY
             raise ProblemError(f"{prefix}{exc}") from None
     return tuple(out)
@@ -156,6 +180,7 @@ def bushings_to_toml(bushings, where: str = "bushings") -> list[str]:
                   f"axial_N_per_mm = {float(b.axial_N_per_mm)!r}"]  # fmt: skip
         if b.axis is not None:
             lines.append(f"axis = [{', '.join(repr(float(c)) for c in b.axis)}]")
+        lines += [f"{k} = {float(getattr(b, k))!r}" for k in ROTATIONAL if getattr(b, k)]
     return lines
 
 
@@ -258,9 +283,62 @@ class CompliantCorner:
         """The corner's own closure with the bushed joints displaced [m]."""
         return self.displaced(q).residual(x, coordinate, rack_travel)
 
-    def elastic_energy(self, q):
-        """1/2 sum k_i q_i^2 [J]."""
-        return 0.5 * sum(k * q[i] ** 2 for i, (_, k, _) in enumerate(self.coordinates))
+    def elastic_energy(self, q, x=None):
+        """1/2 sum k_i q_i^2 [J], and with the pose x the rotational bushings' energy too."""
+        energy = 0.5 * sum(k * q[i] ** 2 for i, (_, k, _) in enumerate(self.coordinates))
+        return energy if x is None else energy + self.rotational_energy(x, q)
+
+    @property
+    def has_rotational(self) -> bool:
+        return any(b.rotational for b in self.bushings)
+
+    def _link_frames(self, x, q):
+        """Each rotationally bushed joint's link: (bushing, its frame now, its frame at design).
+
+        A wishbone's frame is built from its pivots and its ball joint (e1 along the pivot axis,
+        e2 toward the ball joint across it); the top mount's link is the strut, whose axis alone
+        matters (its conical rate only)."""
+        c, d = self.corner, self.displaced(q)
+        knuckle, knuckle0 = c.knuckle_points(x), c.knuckle_points(c.design_pose())
+        ball = {"h1": "h3", "h2": "h3", "lower_front_pivot": "lower_ball_joint",
+                "lower_rear_pivot": "lower_ball_joint", "upper_front_pivot": "upper_ball_joint",
+                "upper_rear_pivot": "upper_ball_joint"}  # fmt: skip
+        out = []
+        for b in self.bushings:
+            if not b.rotational:
+                continue
+            pair = _pair_of(b.joint, self.kind)
+            if not pair:  # h4: the strut's axis (h5 -> h4 at design), turned with the knuckle
+                strut0 = m.unit(c.points["h4"] - c.points["h5"])
+                out.append((b, quaternion_matrix(x[3:7]) @ strut0, strut0))
+                continue
+            frames = []
+            for pts, p_ball in ((d.points, knuckle[ball[b.joint]]), (c.points, knuckle0[ball[b.joint]])):
+                e1 = m.unit(pts[pair[0]] - pts[pair[1]])
+                arm = p_ball - pts[pair[0]]
+                e2 = m.unit(arm - m.dot(arm, e1) * e1)
+                frames.append(m.horzcat(e1, e2, m.cross(e1, e2)))
+            out.append((b, frames[0], frames[1]))
+        return out
+
+    def rotational_energy(self, x, q):
+        """1/2 sum (k_t theta_a^2 + k_c (theta_r1^2 + theta_r2^2)) [J] over the rotationally bushed
+        joints: theta the rotation vector of the link from its design orientation (sin of the angle
+        times the axis: first order), resolved on the bushing's design axes (a and two radial)."""
+        energy = 0
+        per_rad = 180 / math.pi
+        for b, now, design in self._link_frames(x, q):
+            a = self._axis(b)
+            r1, r2 = _radial_basis(a)
+            k_t, k_c = b.torsional_Nm_per_deg * per_rad, b.conical_Nm_per_deg * per_rad
+            if now.shape[1] == 1:  # an axis only: its tilt
+                theta = m.cross(design, now)
+            else:
+                rot = now @ design.T
+                theta = 0.5 * m.vertcat(rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1])
+            energy = energy + 0.5 * (k_t * m.dot(theta, a) ** 2
+                                     + k_c * (m.dot(theta, r1) ** 2 + m.dot(theta, r2) ** 2))  # fmt: skip
+        return energy
 
     def material_points(self, x):
         """The knuckle's material points at the design contact point and wheel centre, at pose x."""
@@ -282,7 +360,7 @@ class CompliantCorner:
 
     def potential(self, x, q, loads):
         """The total potential Pi(x, q) [J] (module docstring)."""
-        return self.elastic_energy(q) - self.load_work(x, loads)
+        return self.elastic_energy(q, x) - self.load_work(x, loads)
 
     def equilibrium(self, z, loads, coordinate, rack_travel=0.0):
         """The stationarity of Pi + lam . r and the closure, in z = (x, q, lam), scaled to metres.
@@ -323,10 +401,14 @@ class CompliantCorner:
         q_x = m.jacobian(power(xd), xd).T
         rates = m.vertcat(*(k for _, k, _ in self.coordinates))
         bushing = m.vertcat()
+        turn_x, turn_q = 0, 0  # the rotational bushings' generalised forces (zero at design)
+        if self.has_rotational:
+            energy = self.rotational_energy(x, q)
+            turn_x, turn_q = m.jacobian(energy, x).T, m.jacobian(energy, q).T
         if self.n_q:
             f0 = 0 if preload is None else preload
-            bushing = q + (m.jacobian(r, q).T @ lam - f0) / rates
-        return {"closure": r, "pose": (m.jacobian(r, x).T @ lam - q_x) / FORCE_SCALE_N,
+            bushing = q + (m.jacobian(r, q).T @ lam + turn_q - f0) / rates
+        return {"closure": r, "pose": (m.jacobian(r, x).T @ lam + turn_x - q_x) / FORCE_SCALE_N,
                 "bushings": bushing, "length": m.dot(j_l, lam), "rack_force": -m.dot(j_s, lam)}  # fmt: skip
 
     def static_forces(self, x0, length0, rack_travel, power):
