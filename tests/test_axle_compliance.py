@@ -23,13 +23,21 @@ COLUMNS = ("rack_force_N", "slip_deg", "travel_inner_mm", "travel_outer_mm", "fy
            "mz_inner_Nm", "mz_outer_Nm", "strut_inner_mm", "strut_outer_mm")  # fmt: skip
 
 
-@pytest.fixture(scope="module", params=["mcpherson", "mcpherson_mf61", "double_wishbone"])
+@pytest.fixture(scope="module",
+                params=["mcpherson", "mcpherson_turning", "mcpherson_mf61", "double_wishbone"])
 def problem(request):
-    """The thesis corner in its bushings (with the thesis tyre, and with the MF 6.1 tyre, whose
-    camber couples the slip root to the compliant poses) and the Lotus double wishbone in made-up
-    ones."""
+    """The thesis corner in its bushings (with the thesis tyre; with made-up torsional and conical
+    rates at its wishbone pivots, which load the wishbone, not the knuckle, so statics about the
+    steering axis still holds; with the MF 6.1 tyre, whose camber couples the slip root to the
+    compliant poses) and the Lotus double wishbone in made-up ones."""
     if request.param == "mcpherson":
         return suspopt.load_problem(BUSHED)
+    if request.param == "mcpherson_turning":
+        bushed = suspopt.load_problem(BUSHED)
+        turns = {"h1": (60.0, 40.0), "h2": (30.0, 20.0)}
+        return replace(bushed, bushings=tuple(
+            replace(b, torsional_Nm_per_deg=turns[b.joint][0], conical_Nm_per_deg=turns[b.joint][1])
+            if b.joint in turns else b for b in bushed.bushings))
     if request.param == "mcpherson_mf61":
         return replace(suspopt.load_problem(MF61), bushings=suspopt.load_problem(BUSHED).bushings)
     return replace(suspopt.load_problem(LOTUS), bushings=DW_BUSHINGS)

@@ -93,14 +93,12 @@ class Bushing:
                 raise ProblemError(f"bushings.{self.joint}.axis: must not be the zero vector")
 
     def scaled(self, factor: float, axial: float | None = None) -> Bushing:
-        """The same bushing with its radial rate times ``factor`` and its axial rate times ``axial``;
-        without ``axial`` every rate (rotational ones too) times ``factor``."""
-        turn = factor if axial is None else 1.0
+        """The same bushing with its radial rate times ``factor`` and its axial rate times ``axial``
+        (default: ``factor`` too). The rotational rates stay: the ideal joint that stiff translational
+        rates tend to has none (infinite ones would lock a wishbone's swing)."""
         axial = factor if axial is None else axial
         return replace(self, radial_N_per_mm=self.radial_N_per_mm * factor,
-                       axial_N_per_mm=self.axial_N_per_mm * axial,
-                       torsional_Nm_per_deg=self.torsional_Nm_per_deg * turn,
-                       conical_Nm_per_deg=self.conical_Nm_per_deg * turn)  # fmt: skip
+                       axial_N_per_mm=self.axial_N_per_mm * axial)  # fmt: skip
 
     @property
     def rotational(self) -> bool:
