@@ -7,7 +7,9 @@ steering system (#21), whose weave each evaluation runs: the car is timed with i
 this process with the figures drawn here, into temporary directories; both graphs run compiled
 (loaded from the cache after the first run on a machine): the axle's mapped over a chunk on its
 default threads, the whole car's one configuration after the other.
-Run `python benchmarks/bench_vehicle.py [--repeats N]`.
+Run `python benchmarks/bench_vehicle.py [--repeats N] [--runs K]`: with K runs each prints its
+rows, then the median of the K runs' ratios (each run times every problem in turn, so a ratio is
+of one moment's load).
 """
 
 import argparse
@@ -67,17 +69,30 @@ def problems():
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=10, help="warm evaluates per load case")
+    parser.add_argument("--runs", type=int, default=1, help="runs of every problem, then the medians")
     args = parser.parse_args()
-    rows = {kind: (warm_evaluate(p, args.repeats), thesis512(p)) for kind, p in problems().items()}
-    for kind, (warm, sweep_s) in rows.items():
-        print(f"{kind:16s} evaluate warm {warm * 1e3:9.1f} ms   thesis512 {sweep_s:8.2f} s "
-              f"= {sweep_s / 512 * 1e3:8.2f} ms per configuration")  # fmt: skip
     pairs = (("car, c-factor", "axle", "issue #20's ratio, target at most 4x"),
              ("car + steering", "axle + steering", "both with the steering system"))
-    for car, axle, what in pairs:
-        (axle_warm, axle_sweep), (car_warm, car_sweep) = rows[axle], rows[car]
-        print(f"{car} / {axle}: evaluate warm {car_warm / axle_warm:.1f}x, per configuration in a sweep "
-              f"{car_sweep / axle_sweep:.1f}x ({what})")  # fmt: skip
+    cases = problems()
+    ratios = {car: [] for car, _, _ in pairs}
+    for run in range(args.runs):
+        if args.runs > 1:
+            print(f"run {run + 1} of {args.runs}")
+        rows = {kind: (warm_evaluate(p, args.repeats), thesis512(p)) for kind, p in cases.items()}
+        for kind, (warm, sweep_s) in rows.items():
+            print(f"{kind:16s} evaluate warm {warm * 1e3:9.1f} ms   thesis512 {sweep_s:8.2f} s "
+                  f"= {sweep_s / 512 * 1e3:8.2f} ms per configuration")  # fmt: skip
+        for car, axle, what in pairs:
+            (axle_warm, axle_sweep), (car_warm, car_sweep) = rows[axle], rows[car]
+            ratios[car].append(car_sweep / axle_sweep)
+            print(f"{car} / {axle}: evaluate warm {car_warm / axle_warm:.1f}x, per configuration in a sweep "
+                  f"{car_sweep / axle_sweep:.1f}x ({what})")  # fmt: skip
+    if args.runs > 1:
+        for car, axle, what in pairs:
+            runs = ", ".join(f"{r:.2f}" for r in ratios[car])
+            median = statistics.median(ratios[car])
+            print(f"{car} / {axle}, per configuration in a sweep: median {median:.2f}x "
+                  f"of {args.runs} runs ({runs}; {what})")  # fmt: skip
 
 
 if __name__ == "__main__":
