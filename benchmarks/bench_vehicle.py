@@ -6,10 +6,13 @@ steering system (#21), whose weave each evaluation runs: the car is timed with i
 (#20's comparison) and with the system, beside the axle given the same system. Both sweeps run in
 this process with the figures drawn here, into temporary directories; both graphs run compiled
 (loaded from the cache after the first run on a machine): the axle's mapped over a chunk on its
-default threads, the whole car's one configuration after the other.
-Run `python benchmarks/bench_vehicle.py [--repeats N] [--runs K]`: with K runs each prints its
-rows, then the median of the K runs' ratios (each run times every problem in turn, so a ratio is
-of one moment's load).
+default threads, the whole car's configurations on threads too (its compiled solves release the GIL).
+Every problem is first swept once untimed: a process's first sweep also loads what later ones
+reuse (the axle's compiled mapped graph, matplotlib's fonts and caches: about 1.3 ms a configuration
+of the axle's 3 ms), which the car, swept after the axle, would otherwise be spared.
+Run `python benchmarks/bench_vehicle.py [--repeats N] [--runs K] [--cold]`: with K runs each prints
+its rows, then the median of the K runs' ratios (each run times every problem in turn, so a ratio
+is of one moment's load); ``--cold`` skips the untimed sweeps (what this benchmark compared before).
 """
 
 import argparse
@@ -70,10 +73,14 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=10, help="warm evaluates per load case")
     parser.add_argument("--runs", type=int, default=1, help="runs of every problem, then the medians")
+    parser.add_argument("--cold", action="store_true", help="no untimed first sweep of each problem")
     args = parser.parse_args()
     pairs = (("car, c-factor", "axle", "issue #20's ratio, target at most 4x"),
              ("car + steering", "axle + steering", "both with the steering system"))
     cases = problems()
+    if not args.cold:
+        for p in cases.values():
+            thesis512(p)
     ratios = {car: [] for car, _, _ in pairs}
     for run in range(args.runs):
         if args.runs > 1:
