@@ -156,22 +156,14 @@ CODEGEN_FORMAT = 2  # raise it when the way a binary is made changes in a way th
 
 
 def compile_functions(functions, cache_dir, flags=("-O1",), flags_for=None):
-    """:func:`compile_libraries`, then the binaries loaded as CasADi Functions (or ``None``)."""
-    paths = compile_libraries(functions, cache_dir, flags, flags_for)
-    if paths is None:
-        return None
-    return [ca.external(fn.name(), str(lib)) for fn, lib in zip(functions, paths, strict=True)]
-
-
-def compile_libraries(functions, cache_dir, flags=("-O1",), flags_for=None):
-    """Generate C for CasADi functions, compile each once into ``cache_dir``: their binaries' paths.
+    """Generate C for CasADi functions, compile each once into ``cache_dir``, load the binaries.
 
     The binary is named by a hash of everything that makes it: the function's serialisation
     (which describes it completely and costs a third of generating its code), CasADi's version,
     the code generator's options, the compiler, its flags and CODEGEN_FORMAT; so a changed model
     compiles anew and an unchanged one loads at once. The compilers run in parallel;
-    ``flags_for`` maps a function name to its own flags. Returns the paths, or ``None`` when no
-    C compiler is available.
+    ``flags_for`` maps a function name to its own flags. Returns the loaded functions, or
+    ``None`` when no C compiler is available.
     """
     import hashlib
     import os
@@ -208,34 +200,4 @@ def compile_libraries(functions, cache_dir, flags=("-O1",), flags_for=None):
             raise RuntimeError(f"compiling {lib.name} failed: {err.decode(errors='replace')[:500]}")
         os.replace(tmp / "f.so", lib)  # atomic: a half-written binary is never loaded
         shutil.rmtree(tmp, ignore_errors=True)
-    return paths
-
-
-def c_buffer(lib, name: str, n_in: int, n_out: int):
-    """(input, output, evaluate) of the function ``name`` of one dense input of ``n_in`` and one
-    dense output of ``n_out`` values in the compiled binary ``lib`` (:func:`compile_libraries`),
-    called through ctypes: ``evaluate()`` reads the input array and writes the output array in
-    place with the GIL released (CasADi's own call holds it), so that threads run in parallel. An
-    evaluation that returns an error leaves the output NaN. The arrays and work vectors are this
-    caller's own: one caller per thread (CasADi's generated functions keep no other state)."""
-    import ctypes
-
-    dll = ctypes.CDLL(str(lib))
-    integer = {4: ctypes.c_int32, 8: ctypes.c_int64}[dll[f"{name}_casadi_int_size"]()]
-    sizes = [integer() for _ in range(4)]
-    if dll[f"{name}_work"](*map(ctypes.byref, sizes)) != 0:
-        raise RuntimeError(f"{name}: its work sizes could not be read")
-    n_arg, n_res, n_iw, n_w = (max(k.value, 1) for k in sizes)
-    x, y = np.zeros(n_in), np.zeros(n_out)
-    iw, w = np.zeros(n_iw, np.int64 if integer is ctypes.c_int64 else np.int32), np.zeros(n_w)
-    arg = (ctypes.c_void_p * n_arg)(x.ctypes.data)
-    res = (ctypes.c_void_p * n_res)(y.ctypes.data)
-    fn = dll[name]
-    fn.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
-    call = (ctypes.addressof(arg), ctypes.addressof(res), iw.ctypes.data, w.ctypes.data, 0)
-
-    def evaluate(_keep=(dll, arg, res, iw, w)):  # the caller keeps its buffers alive
-        if fn(*call) != 0:
-            y[:] = np.nan
-
-    return x, y, evaluate
+    return [ca.external(fn.name(), str(lib)) for fn, lib in zip(functions, paths, strict=True)]

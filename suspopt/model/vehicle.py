@@ -444,8 +444,7 @@ class VehicleGraph:
         at the solution. With e the unit vector of ay and p = ay it is :attr:`rootfinder` and
         :attr:`tangent` in one call; with e along the curve the family passes the fold at the grip
         limit, where ay is a maximum in p (day/dp = 0) and the Jacobian in z alone is singular.
-        Compiled to C when the graph is (``compiled``): then :attr:`_libraries` holds their
-        binaries, which :meth:`_buffers` calls directly."""
+        Compiled to C when the graph is (``compiled``)."""
         z, ay, res, out = self._outputs()
         w = m.vertcat(z, ay)
         e, p = m.sym("e", N_UNKNOWNS + 1), m.sym("p")
@@ -467,34 +466,29 @@ class VehicleGraph:
         if self.compiled:
             from suspopt.model.engine import cache_dir
 
-            self._libraries = m.compile_libraries(fns, cache_dir())
-            if self._libraries is None:
+            loaded = m.compile_functions(fns, cache_dir())
+            if loaded is None:
                 log.warning("no C compiler found: running the whole car in CasADi's virtual machine")
                 self.compiled = False
+            else:
+                fns = loaded
         return fns
 
-    _libraries = None  # the binaries of the compiled :attr:`_arc` functions
-
     def _buffers(self):
-        """This thread's (input, output, evaluate) of each :attr:`_arc` function, which reads and
-        writes the two arrays in place: the compiled binary called with the GIL released (the
-        configurations on threads then solve in parallel; CasADi's call holds the GIL), else a
-        CasADi buffer (a third of a plain call's cost for these sizes)."""
+        """This thread's (input, output, evaluate) of each :attr:`_arc` function: a CasADi buffer
+        reads and writes the two arrays in place, a third of a call's cost for these sizes."""
         if not hasattr(self._local, "buffers"):
             self._local.buffers = []
-            for k, fn in enumerate(self._arc):
-                x, y = np.zeros(fn.nnz_in(0)), np.zeros(fn.nnz_out(0))
-                if self._libraries is not None:
-                    self._local.buffers.append(m.c_buffer(self._libraries[k], fn.name(), len(x), len(y)))
-                    continue
+            for fn in self._arc:
                 buf, evaluate = fn.buffer()
+                x, y = np.zeros(fn.nnz_in(0)), np.zeros(fn.nnz_out(0))
                 buf.set_arg(0, memoryview(x))
                 buf.set_res(0, memoryview(y))
                 self._local.buffers.append((x, y, evaluate, buf))  # buf: the arrays' owner
         return self._local.buffers
 
     def _solve(self, w0, e, p, hp, fold: bool = False) -> _Point:
-        x, y, evaluate = self._buffers()[fold][:3]
+        x, y, evaluate, _ = self._buffers()[fold]
         x[:_W], x[_W : 2 * _W], x[2 * _W], x[2 * _W + 1 :] = w0, e, p, hp
         evaluate()
         col = y.copy()
