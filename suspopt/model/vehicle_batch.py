@@ -5,8 +5,8 @@ way, so a whole-car sweep's factors equal an axle sweep's of the same corner to 
 The whole car is solved one configuration after the other: :meth:`VehicleGraph.solve
 <suspopt.model.vehicle.VehicleGraph.solve>` continues along ay with Python control flow, it is
 no mapped graph. The configurations run on threads that share the graph, each calling its
-compiled functions through arrays of its own; the compiled solves release the GIL, so the threads
-solve in parallel and only their Python between solves takes turns.
+compiled functions through a buffer of its own; CasADi's buffered call releases the GIL, so the
+threads solve in parallel and only their Python between solves takes turns.
 """
 
 from __future__ import annotations
