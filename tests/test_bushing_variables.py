@@ -15,6 +15,7 @@ import pytest
 
 import suspopt
 from suspopt.cli.common import offset_problem, parse_offsets
+from suspopt.core import maths as m
 from suspopt.corners.compliance import Bushing, CompliantCorner
 from suspopt.corners.hardpoints import flat_m
 from suspopt.errors import ProblemError
@@ -51,7 +52,7 @@ def by_hand(problem, changes):
 
 
 def test_without_bushings_the_design_vector_is_the_hardpoints():
-    """No bushings (or a whole car, whose corners take no rate variables yet): no rate names, the
+    """No bushings: no rate names, the
     design vector is flat_m bit for bit and the graph's input is the 3 x points coordinates."""
     for problem in (suspopt.load_problem(), suspopt.load_problem(LOTUS)):
         assert problem.rate_names() == ()
@@ -223,16 +224,52 @@ def test_bad_rate_names_and_bounds_are_named(bushed):
     assert "h1_radial_pct" in msg and "bushing rate" in msg
 
 
-def test_a_whole_car_refuses_rate_names():
+def test_a_whole_car_takes_its_front_rates():
+    """A whole car's front bushings are variables too (its rear's are not, as its rear hardpoints
+    are not): the graph at a factor vector solves the car of the scaled bushings (1e-12), and the
+    derivative of the rack force at 4 m/s² in a factor, by AD through the car's rootfinder, equals
+    central differences of the numeric solves (1e-5)."""
+    from suspopt.model.vehicle import OUT, VehicleGraph
+
     doc = tomllib.loads(VEHICLE.read_text("utf-8"))
-    doc["bushings"] = {"h1": {"radial_N_per_mm": 6000.0, "axial_N_per_mm": 1000.0}}
+    doc["bushings"] = {"h1": {"radial_N_per_mm": 6000.0, "axial_N_per_mm": 1000.0},
+                       "h7": {"radial_N_per_mm": 5000.0, "axial_N_per_mm": 4000.0}}  # fmt: skip
+    doc["rear"]["bushings"] = {"inner_track_rod": {"radial_N_per_mm": 15000.0, "axial_N_per_mm": 7500.0}}
     car = problem_from_dict(doc, "car.toml")
-    assert car.rate_names() == ()
-    assert np.array_equal(car.design_vector(), flat_m(car.hardpoints_mm))
-    msg = _message(lambda: car.with_offsets({"h1_radial_pct": 10.0}))
-    assert "h1_radial_pct" in msg and "not yet for a whole car" in msg
-    msg = _message(lambda: parse_offsets(["h1_axial_pct=10"], car))
-    assert msg.startswith("--offset h1_axial_pct") and "not yet for a whole car" in msg
+    assert car.rate_names() == ("h1_radial_pct", "h1_axial_pct", "h7_radial_pct", "h7_axial_pct")
+    msg = _message(lambda: car.with_offsets({"inner_track_rod_radial_pct": 10.0}))
+    assert "inner_track_rod_radial_pct" in msg and "h7_axial_pct" in msg
+    case = car.load_case
+
+    def graph(problem, factors):
+        return VehicleGraph(problem.suspension, problem.tyre, problem.vehicle, case.front, case.rear,
+                            case.steering, problem.static_camber_deg, problem.static_toe_deg,
+                            front_bushings=problem.bushings, rate_factors=factors)  # fmt: skip
+
+    change = {"h1_radial_pct": 40.0, "h7_axial_pct": -30.0}
+    grid = np.array([0.0, 2.0, 4.0])
+    at_factors = graph(car, True).solve(car.design_vector(change), grid, grip=False, performance=False)
+    scaled = car.with_offsets(change)
+    assert scaled.bushings[0].radial_N_per_mm == pytest.approx(8400.0)
+    plain = graph(scaled, False).solve(flat_m(scaled.hardpoints_mm), grid, grip=False, performance=False)
+    for key in ("rack_force_N", "sw_angle_deg", "roll_deg", "fl_steer_deg"):
+        np.testing.assert_allclose(at_factors.columns[key], plain.columns[key], rtol=1e-12, atol=1e-12)
+    g, hp = graph(car, True), car.design_vector()
+    h = m.MX.sym("h", g.n_hp)
+    z = g.design_guess(h)
+    for k in range(1, 5):
+        z = g.rootfinder(z, 1.0 * k, h)
+    force = g.outputs(z, 4.0, h)[0][OUT.index("rack_force_N")]
+    exact = m.to_numpy(m.Function("d", [h], [m.jacobian(force, h)])(hp)).ravel()
+    n = len(flat_m(car.hardpoints_mm))
+    for j in (n, n + 3):  # the factors of h1's radial and h7's axial rate
+        up, down = hp.copy(), hp.copy()
+        up[j] += 1e-4
+        down[j] -= 1e-4
+        f_up, f_down = (g.solve(v, grid, grip=False, performance=False).columns["rack_force_N"][-1]
+                        for v in (up, down))  # fmt: skip
+        assert exact[j] == pytest.approx((f_up - f_down) / 2e-4, rel=1e-5)
+        assert abs(exact[j]) > 0.1
 
 
 def test_hardpoint_rows_take_rate_columns(bushed):

@@ -202,10 +202,9 @@ class Problem:
     def rate_names(self) -> tuple:
         """The bushing rates a study may vary, ``JOINT_radial_pct`` and ``JOINT_axial_pct`` per
         bushing (a change in % of the file's rate), in the order of their factors in
-        :meth:`design_vector`: the front axle's; none without bushings or for a whole car (not yet)."""
-        if not self.bushings or self.load_case.kind != "axle":
-            return ()
-        return rate_names(self.bushings)
+        :meth:`design_vector`: the front corner's (of a whole car too; its rear's are no variables,
+        as its rear hardpoints are not); none without bushings."""
+        return rate_names(self.bushings) if self.bushings else ()
 
     def variable_names(self) -> tuple:
         """Every variable of the design vector: the offset of each coordinate, then the rates."""
@@ -217,11 +216,6 @@ class Problem:
         ``"--offset "``) and lists the ones it has."""
         if name in self.rate_names():
             return
-        if self.bushings and self.load_case.kind != "axle":
-            raise ProblemError(
-                f"{where}{name}: bushing rates as variables: not yet for a whole car "
-                '([load_case] type = "vehicle"); the front axle takes them'
-            )
         if not self.bushings:
             raise ProblemError(
                 f"{where}{name}: {self.source} has no bushings ([bushings.JOINT] tables), so no "

@@ -10,7 +10,6 @@ import pandas as pd
 
 from suspopt import corners
 from suspopt.core.geometry import CONVENTIONS, DESIGN_FACTORS
-from suspopt.corners.hardpoints import flat_m
 from suspopt.errors import ProblemError
 from suspopt.model.engine import engine_for
 from suspopt.model.performance import CURVE_COLUMNS, PERFORMANCE, evaluate_batch, spp_function
@@ -222,7 +221,7 @@ def _evaluate_vehicle(problem, config, offsets: dict, convention: str) -> Result
     from suspopt.core import maths as m
     from suspopt.model.axle import AxleGraph, design_factor_expressions
 
-    hp = flat_m(config.hardpoints_mm)
+    hp = problem.design_vector(offsets)  # the front hardpoints, then its bushing rates' factors
     front = AxleGraph(problem)  # the front corner's geometry only: its design factors
     factors = m.to_numpy(
         m.Function("factors", [front.hp], [design_factor_expressions(front, convention)])(hp)

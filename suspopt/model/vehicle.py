@@ -161,14 +161,16 @@ class VehicleGraph:
     :class:`~suspopt.loadcases.whole_car.RearAxle`; ``car`` a :class:`Car`; ``front_setup`` an
     :class:`AxleSetup`; ``steering`` a :class:`Steering`; ``front_bushings`` the front corner's
     :class:`~suspopt.corners.compliance.Bushing` s (the rear's are ``rear.bushings``): a corner with
-    bushings is compliant (docs/model.md §12.7). With ``compiled`` the numeric driver
+    bushings is compliant (docs/model.md §12.7); with ``rate_factors`` the input ``hp`` is the
+    design vector, the front hardpoints followed by a factor per front bushing rate (§12.8). With
+    ``compiled`` the numeric driver
     (:meth:`solve`) runs its two functions compiled to C, cached as the axle's graphs are (the
     first build on a machine takes about a minute); the symbolic functions stay symbolic.
     """
 
     def __init__(self, front_suspension, front_tyre, car, front_setup, rear, steering,
                  front_static_camber_deg=0.0, front_static_toe_deg=0.0, compiled: bool = False,
-                 front_bushings=()):  # fmt: skip
+                 front_bushings=(), rate_factors: bool = False):  # fmt: skip
         from suspopt.corners.hardpoints import flat_m
 
         self.compiled = compiled
@@ -178,9 +180,14 @@ class VehicleGraph:
         self.weight = self.mass * G
         self.speed = car.speed_mps
         kind = corners.get(front_suspension).corner
-        self.n_hp = kind.n_coordinates
+        # with ``rate_factors`` the input is the design vector: the front hardpoints, then a factor
+        # per front bushing rate (docs/model.md §12.8)
+        n_factors = 2 * len(front_bushings) if rate_factors else 0
+        self.n_hp = kind.n_coordinates + n_factors
         self.hp = m.sym("hp", self.n_hp)
-        front = kind.build(self.hp, car.loaded_radius_mm * 1e-3, math.radians(front_static_camber_deg),
+        front_hp = self.hp[: kind.n_coordinates] if n_factors else self.hp
+        factors = self.hp[kind.n_coordinates :] if n_factors else None
+        front = kind.build(front_hp, car.loaded_radius_mm * 1e-3, math.radians(front_static_camber_deg),
                            math.radians(front_static_toe_deg), outboard=-1.0)  # fmt: skip
         rear_kind = corners.get(rear.suspension).corner
         rear_hp = m.DM(flat_m(rear.points_mm))
@@ -197,7 +204,8 @@ class VehicleGraph:
             bar = setup.anti_roll_bar_Nm_per_deg * _DEG / (2 * contact[1]) ** 2
             self.axles[name] = _Axle(c, rack, tyre, setup.spring_rate_N_per_mm * 1e3,
                                      None if free is None else free * 1e-3, contact, bar,
-                                     CompliantCorner(c, bushings) if bushings else None)  # fmt: skip
+                                     CompliantCorner(c, bushings, factors if rack else None)
+                                     if bushings else None)  # fmt: skip
         # where each wheel's state starts in z, and the number of unknowns
         sizes = [self._corner_of(w).state_size for w in WHEELS]
         self._starts = [len(BODY) + sum(sizes[:i]) for i in range(4)]
@@ -904,6 +912,7 @@ def graph_for(problem) -> VehicleGraph:
         _GRAPHS[key] = VehicleGraph(
             problem.suspension, problem.tyre, problem.vehicle, case.front, case.rear, case.steering,
             problem.static_camber_deg, problem.static_toe_deg, compiled=True, front_bushings=problem.bushings,
+            rate_factors=bool(problem.rate_names()),
         )  # fmt: skip
         _GRAPHS[key]._arc, _GRAPHS[key].design_rates  # built here, so that threads may share the graph
     return _GRAPHS[key]

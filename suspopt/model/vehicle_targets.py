@@ -38,8 +38,6 @@ class VehicleTargetModel:
     """The symbolic whole car of one problem (its front hardpoints an input)."""
 
     def __init__(self, problem):
-        from suspopt.corners.hardpoints import flat_m
-
         self.problem = problem
         self.graph = g = graph_for(problem)
         self.n_hp = g.n_hp
@@ -51,7 +49,7 @@ class VehicleTargetModel:
         if case.ay_max_mps2 is not None:
             self.grid = case.grid_mps2()
         else:  # "grip": the base design's own grid, which ends just below its grip limit
-            self.grid = vehicle_grid(problem, flat_m(problem.hardpoints_mm))[0]
+            self.grid = vehicle_grid(problem, problem.design_vector())[0]
         self.ay_max = float(self.grid[-1])
         win = problem.performance
         self.windows = {"on_centre_rate": win.on_centre_window_mps2, "drop_rate": win.drop_window_mps2}

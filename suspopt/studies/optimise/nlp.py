@@ -119,10 +119,11 @@ def whole_car_space(targets: Targets, problem) -> Targets:
     the wheelbase (checked against the rear axle within 1 mm); the default space drops it."""
     from dataclasses import replace
 
-    from suspopt.corners.hardpoints import parse_offset_name
+    from suspopt.corners.hardpoints import parse_offset_name, parse_rate_name
 
     centre = corners.get(problem.suspension).wheel_centre
-    moves = [k for k in targets.design_space if parse_offset_name(k) == (centre, 0)]
+    moves = [k for k in targets.design_space
+             if parse_rate_name(k) is None and parse_offset_name(k) == (centre, 0)]  # fmt: skip
     for k in moves:
         lo, hi = targets.design_space[k]
         if k in targets.named_space and (lo, hi) != (0.0, 0.0):
