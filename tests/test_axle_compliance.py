@@ -96,6 +96,22 @@ def test_statics_about_the_steering_axis_equals_virtual_work(problem):
         assert abs(v["rack_force_N"]) > 100
 
 
+def test_statics_about_the_steering_axis_with_a_conical_top_mount():
+    """A conical rate at the strut top mount loads the knuckle (the strut turns with it about the
+    steering axis): the moment method takes its moment -dU/dphi about the axis and agrees with
+    -J_s^T lam still, and the moment is not negligible (the rack force moves by more than 1 N)."""
+    bushed = suspopt.load_problem(BUSHED)
+    cone = replace(bushed, bushings=tuple(replace(b, conical_Nm_per_deg=25.0) if b.joint == "h4" else b
+                                          for b in bushed.bushings))  # fmt: skip
+    plain, graph, hp = AxleGraph(bushed), AxleGraph(cone), cone.design_vector()
+    for ay in (1.0, 4.0, 7.0):
+        v = point(graph, hp, ay)
+        assert v["residual"] < 1e-12
+        assert v["rack_force_moment_N"] == pytest.approx(v["rack_force_N"], rel=1e-10)
+        if ay > 1:
+            assert abs(v["rack_force_N"] - point(plain, hp, ay)["rack_force_N"]) > 1.0
+
+
 def test_the_static_state_is_the_rigid_one(problem):
     """At ay = 0 the bushings carry their static forces undeflected (the deflections are measured
     from the static state, whose tyre loads a tyre with camber thrust makes lateral too): every

@@ -53,6 +53,13 @@ MAX_CONDITION = m.Layout("rack_force_N", "slope_N_per_mps2", "slip_deg", "residu
 CORNER = m.Layout("q_work_N", "q_moment_N", "steer_rate_rad_per_m", "travel_m", "residual")
 
 
+def _turn_about(x, point, axis):
+    """The pose rate of the knuckle turning at unit rate about the unit ``axis`` through ``point``."""
+    e0, ev = pose_quaternion(x)[0], pose_quaternion(x)[1:4]
+    return m.vertcat(m.cross(axis, pose_origin(x) - point), -0.5 * m.dot(axis, ev),
+                     0.5 * (e0 * axis + m.cross(axis, ev)))  # fmt: skip
+
+
 class AxleGraph:
     """CasADi functions of one problem; its design vector ``hp`` is an input everywhere: the 3 x points
     hardpoint coordinates [m] (``n_points``), then, for an axle problem with bushings, one factor per
@@ -273,8 +280,9 @@ class AxleGraph:
         Rows: closure, pose, bushings (:meth:`CompliantCorner.loaded_equations`) and the contact
         point on the ground. ``q_work_N`` is the rack's holding force -J_s^T lam; ``q_moment_N``
         the moment about the steering axis of the displaced corner over its track-rod lever arm,
-        which statics makes equal (the bushings are translational: none carries a moment about
-        the axis).
+        which statics makes equal: a translational bushing carries no moment about the axis, a
+        rotational one's (the top mount's conical rate; the pivots' load the wishbone, whose ball
+        joint is on the axis) is -dU/dphi for a turn phi of the knuckle about the axis.
         """
         cc, n_q = self.compliant, self.compliant.n_q
         x, length, q, lam = u[0:POSE_SIZE], u[POSE_SIZE], u[STATE_SIZE:STATE_SIZE + n_q], u[STATE_SIZE + n_q:]
@@ -286,6 +294,8 @@ class AxleGraph:
         lower, upper = d.steering_axis(x)
         axis = m.unit(upper - lower)
         m_axis = m.dot(axis, m.cross(contact - lower, force) + moment)
+        if cc.has_rotational:  # the rotational bushings' moment on the knuckle about the axis
+            m_axis = m_axis - m.jacobian(cc.rotational_energy(x, q), x) @ _turn_about(x, lower, axis)
         outer = d.outer_track_rod(x)
         rod = m.unit(outer - d.inner_track_rod(0))
         xs, ss = m.sym("xs", POSE_SIZE), m.sym("ss")
