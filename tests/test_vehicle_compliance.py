@@ -123,6 +123,21 @@ def test_the_static_state_is_the_rigid_one(rigid, compliant):
     assert 1e-5 < np.max(np.abs(curve.states[6][a + 8 : a + 8 + cc.n_q])) < 1e-2
 
 
+def test_the_static_state_is_the_rigid_one_with_rear_bushings(problem, hp, bushings, rigid):
+    """Front and rear corners in bushings, each right one the mirrored left: every corner's
+    preload is its own static force, so at ay = 0 none deflects and the state is the rigid car's,
+    while at 4 m/s² all four deflect."""
+    g = graph(problem, bushings, [REAR_TOE_LINK])
+    curve, reference = g.solve(hp, np.array([0.0, 4.0]), grip=False), rigid[1].states[0]
+    z, g_rigid = curve.states[0], rigid[0]
+    for i, w in enumerate(WHEELS):
+        a, ar, n_q = g._starts[i], g_rigid._starts[i], g._corner_of(w).compliant.n_q
+        assert np.max(np.abs(z[a : a + 8] - reference[ar : ar + 8])) < 1e-12, w
+        assert np.max(np.abs(z[a + 8 : a + 8 + n_q])) < 1e-12, w
+        assert np.max(np.abs(curve.states[1][a + 8 : a + 8 + n_q])) > 1e-5, w
+    assert np.max(np.abs(z[-4:] - reference[-4:])) < 1e-12
+
+
 def test_five_whole_car_balances(problem, compliant):
     """From the reported loads and contact points alone, as tests/test_vehicle_equilibrium.py."""
     g, curve = compliant
