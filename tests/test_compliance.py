@@ -268,13 +268,18 @@ def test_a_double_wishbone_file_takes_its_own_joints():
 # -- the rack force of the compliant corner ---------------------------------------------------------
 
 
-@pytest.mark.parametrize("kind", ["mcpherson", "double_wishbone"])
+@pytest.mark.parametrize("kind", ["mcpherson", "mcpherson_turning", "double_wishbone"])
 def test_the_rack_force_is_the_energy_rate_of_the_rack(bushed, kind):
     """Virtual work: with the loads constant at the knuckle's material points (a potential), the
     compliant corner's rack force -J_s^T lam of :meth:`CompliantCorner.loaded_equations` equals
     -dPi*/ds, Pi* the stored elastic energy minus the loads' work at the equilibrium with the rack
     held at s, by a central difference of two independent solves at s = +-h (to 1e-6)."""
     problem = bushed if kind == "mcpherson" else replace(load_problem(DOUBLE_WISHBONE), bushings=DW_BUSHINGS)
+    if kind == "mcpherson_turning":  # made-up rotational rates, the top mount's conical one too
+        turns = {"h1": (60.0, 40.0), "h2": (30.0, 20.0), "h4": (0.0, 25.0)}
+        problem = replace(bushed, bushings=tuple(
+            replace(b, torsional_Nm_per_deg=turns[b.joint][0], conical_Nm_per_deg=turns[b.joint][1])
+            if b.joint in turns else b for b in bushed.bushings))
     hp = m.DM(flat_m(problem.hardpoints_mm))
     corner = corners.get(problem.suspension).corner.build(
         hp, problem.vehicle.loaded_radius_mm * 1e-3, np.radians(problem.static_camber_deg),
