@@ -17,7 +17,7 @@ from suspopt.corners.compliance import Bushing, CompliantCorner
 from suspopt.corners.hardpoints import flat_m
 from suspopt.errors import ProblemError
 from suspopt.io.problem import load_problem, problem_from_dict, problem_to_toml
-from suspopt.model.compliant import KCRig, load_vector
+from suspopt.model.compliant import KCRig, kc_tests, load_vector
 
 ROOT = Path(__file__).resolve().parents[1]
 RIGID = ROOT / "problems" / "thesis_mcpherson.toml"
@@ -306,3 +306,24 @@ def test_the_rack_force_is_the_energy_rate_of_the_rack(bushed, kind):
     by_energy = -(energy[0] - energy[1]) / (2 * h)
     assert abs(by_energy) > 50.0  # a real rack force [N]
     assert float(rack(z0)) == pytest.approx(by_energy, rel=1e-6)
+
+
+def test_a_pose_that_is_not_finite_is_not_converged(bushed, rig):
+    """CasADi's inf-norm of a residual skips NaN, so a failed Newton's NaN pose would show a zero
+    residual: the rig reports it as NaN, and its tests as not converged."""
+    hp = flat_m(bushed.hardpoints_mm)
+    out, _, res = rig.pose(hp, load_vector("lateral", 1000.0))
+    assert np.isfinite(res) and res < 1e-9
+
+    class Failed:  # the rig's own solve, but the pose of a failed Newton
+        joints = rig.joints
+
+        @staticmethod
+        def solve(*args):
+            values, residual = rig.solve(*args)
+            return values * np.nan, residual * 0
+
+        pose = KCRig.pose
+
+    assert np.isnan(Failed().pose(hp, load_vector("lateral", 1000.0))[2])
+    assert kc_tests(Failed(), hp, 1000.0, 100.0, 1000.0, points=3)[2] is False

@@ -84,11 +84,14 @@ class KCRig:
         return m.to_numpy(self.compliance(hp, loads[0:3], loads[3:6], loads[6:9]))
 
     def pose(self, hp, loads):
-        """(outputs as a dict, the bushing deflections [mm], residual) at one load vector."""
+        """(outputs as a dict, the bushing deflections [mm], residual; NaN where the pose is not
+        finite) at one load vector."""
         loads = np.asarray(loads, dtype=float)
         out, res = self.solve(hp, loads[0:3], loads[3:6], loads[6:9])
         values = m.to_numpy(out).ravel()
-        return dict(zip(OUTPUTS, values, strict=False)), values[len(OUTPUTS):], float(res)
+        # CasADi's inf-norm skips NaN (a failed Newton's NaN rows give 0), so a NaN pose is no solution
+        res = float(res) if np.isfinite(values).all() else math.nan
+        return dict(zip(OUTPUTS, values, strict=False)), values[len(OUTPUTS):], res
 
 
 def load_vector(kind: str, value: float) -> np.ndarray:
