@@ -240,7 +240,7 @@ class CompliantCorner:
             k_rad, k_ax = 1e3 * b.radial_N_per_mm, 1e3 * b.axial_N_per_mm
             if self.factors is not None:
                 k_rad, k_ax = k_rad * self.factors[2 * i], k_ax * self.factors[2 * i + 1]
-            out += [(f"{b.joint}_radial{i}", k_rad, ((point, r),)) for i, r in ((1, r1), (2, r2))]
+            out += [(f"{b.joint}_radial{n}", k_rad, ((point, r),)) for n, r in ((1, r1), (2, r2))]
             pair = _pair_of(b.joint, self.kind)
             if pair:
                 axial[pair].append((b.joint, k_ax, a))

@@ -80,7 +80,7 @@ class AxleGraph:
         self.loaded_radius_m = v.loaded_radius_mm * 1e-3
         kind = corners.get(problem.suspension).corner
         # the design vector: the hardpoint coordinates, then the factor of each bushing rate
-        # (Problem.design_vector; none without bushings or for a whole car)
+        # (Problem.design_vector; none without bushings, nor for a whole car's rear corner)
         self.n_points = kind.n_coordinates
         rates = problem.rate_names() if hasattr(problem, "rate_names") else ()  # a rear corner's shape: none
         self.n_hp = self.n_points + len(rates)
