@@ -198,18 +198,10 @@ class AxleGraph:
         closure = c.residual(x, ls, s)
         x_s = -m.solve(m.jacobian(closure, x), m.jacobian(closure, s))
         x_s = m.substitute(x_s, s, 0)
-        n = ground_normal(roll)
-        if self.tyre.lateral_axis == "body":  # the thesis' loads act along the body's lateral
-            lat = ground_inboard(roll, self.inboard)
-        else:  # ISO-W: the lateral force acts along the wheel's own y_W, on the ground
-            a = c.spin_axis(x)
-            lat = -m.unit(a - m.dot(a, n) * n)
-        contact = c.contact_point(x, n)
+        contact, force, moment = self._tyre_loads(x, roll, loads)
         om = pose_origin(x)
         omega = angular_velocity(pose_quaternion(x), pose_quaternion(x_s))
         v_contact = pose_origin(x_s) + m.cross(omega, contact - om)
-        force = loads[0] * lat + loads[1] * n
-        moment = loads[2] * n
         q_work = m.dot(force, v_contact) + m.dot(moment, omega)
         # second method: moments about the steering axis, track-rod lever arm
         lower, upper = c.steering_axis(x)
@@ -229,12 +221,12 @@ class AxleGraph:
 
     def _tyre_loads(self, x, roll, loads):
         """(contact point, force, moment) of ``loads`` = [Fy inboard, Fz, Mz] at pose x on the
-        ground rolled by ``roll``, as :attr:`corner_loads` applies them."""
+        ground rolled by ``roll``: the tyre loads of the rigid and the compliant corner."""
         c = self.corner
         n = ground_normal(roll)
-        if self.tyre.lateral_axis == "body":
+        if self.tyre.lateral_axis == "body":  # the thesis' loads act along the body's lateral
             lat = ground_inboard(roll, self.inboard)
-        else:
+        else:  # ISO-W: the lateral force acts along the wheel's own y_W, on the ground
             a = c.spin_axis(x)
             lat = -m.unit(a - m.dot(a, n) * n)
         return c.contact_point(x, n), loads[0] * lat + loads[1] * n, loads[2] * n
