@@ -139,3 +139,40 @@ def test_the_rotational_rates_are_read_written_and_checked():
         bad["bushings"][joint][key] = -1.0 if joint == "h1" else 10.0
         with pytest.raises(ProblemError, match=f"p.toml: bushings.{joint}.{key}: .*{says}"):
             problem_from_dict(bad, "p.toml")
+
+
+def test_the_top_mount_cone_resists_the_steering_at_the_rigid_limit():
+    """The strut turns with the knuckle about the steering axis, not about its own, so steering tilts
+    it: with the translational rates a million times stiffer the axle's poses are the rigid ones,
+    and the conical rate k_c at h4 adds -dU/ds of each wheel to the rack force, U = 1/2 k_c
+    |a0 x a|^2 with a the strut axis of the rigid corner at the rack travel s (its held coordinate
+    held), by central differences of the rigid kinematics."""
+    from suspopt.loadcases.steady_turn import G
+    from suspopt.model.axle import POINT, AxleGraph
+
+    bushed, k_c, ay = load_problem(BUSHED), 25.0, 7.0
+    stiff = tuple(b.scaled(1e6) for b in bushed.bushings)
+    cone = tuple(replace(b, conical_Nm_per_deg=k_c) if b.joint == "h4" else b for b in stiff)
+    force = [POINT.unpack(m.to_numpy(AxleGraph(p).point(p.design_vector(), ay, 0.0)).ravel())["rack_force_N"]
+             for p in (replace(bushed, bushings=cone), replace(bushed, bushings=stiff))]  # fmt: skip
+    rigid = replace(bushed, bushings=())
+    g, hp = AxleGraph(rigid), flat_m(rigid.hardpoints_mm)
+    h4, h5 = (np.array(rigid.hardpoints_mm[k], dtype=float) for k in ("h4", "h5"))
+    a0 = (h4 - h5) / np.linalg.norm(h4 - h5)
+
+    def energy(y, s):
+        x = m.to_numpy(g.kinematics(hp, float(y[7]), s, y[:7])).ravel()
+        e0, ev = x[3], x[4:7]  # the strut axis turned by the pose's quaternion (Euler-Rodrigues)
+        a = a0 + 2 * e0 * np.cross(ev, a0) + 2 * np.cross(ev, np.cross(ev, a0))
+        return 0.5 * k_c * 180 / math.pi * np.sum(np.cross(a0, a) ** 2)
+
+    roll, h = math.radians(rigid.vehicle.roll_gradient_deg_per_g) / G * ay, 1e-6
+    rates = []
+    for r in (roll, -roll):  # inner, outer (the mirrored corner on the ground rolled the other way)
+        y = m.to_numpy(g.roll_solver(g.design_guess(hp), r, hp)).ravel()
+        rates.append((energy(y, h) - energy(y, -h)) / (2 * h))
+        if r == roll:
+            steer = np.sign(float(g.corner_values(hp, y, r, m.DM([0, 1, 0]))["steer_rate_rad_per_m"]))
+    change = -steer * (-rates[0] + rates[1])
+    assert abs(change) > 5.0  # N: not the rigid corner's
+    assert force[0] - force[1] == pytest.approx(change, rel=1e-5)
