@@ -299,3 +299,31 @@ def test_a_robust_inverse_takes_the_rate_tolerances(bushed):
     assert e["sigma"] > 0.1  # N
     assert e["sigma_optimiser"] == pytest.approx(e["sigma"], rel=1e-9)
     assert 1846.0 <= e["band"][0] and e["band"][1] <= 1849.5
+
+
+def test_a_pareto_front_takes_rates_in_its_design_space(bushed):
+    """`suspopt pareto` with two rates and one offset free: every point lists the rates' changes [%]
+    inside their bounds, and its two objectives are those of the problem with its bushings scaled
+    by hand and its point moved, on its own graph, to 1e-9. Stiffer h1 radial and h7 axial rates
+    bring the maximum rack force toward the rigid corner's lower one (their Jacobian columns are
+    negative), so the anchor of the least force holds both at their upper bound."""
+    from suspopt.studies.optimise.pareto import pareto
+
+    objectives = "max_rack_force_N:min,on_centre_rate_N_per_deg:max"
+    rates = {"h1_radial_pct": [-50.0, 100.0], "h7_axial_pct": [-50.0, 100.0]}
+    space = {**FIXED, "h3_dx_mm": [-5.0, 5.0], **rates}
+    targets = targets_from_dict({"design_space": space}, "rates.toml", require_targets=False)
+    result = pareto(bushed, objectives, targets, points=3, starts=1, seed=0)
+    front = result.front()
+    assert len(front) == 3
+    for _, row in front.iterrows():
+        changes = {k: row[k] for k in ("h1_radial_pct", "h7_axial_pct")}
+        assert all(-50.0 - 1e-6 <= v <= 100.0 + 1e-6 for v in changes.values())
+        alone = suspopt.evaluate(by_hand(bushed, changes), {"h3_dx_mm": row["h3_dx_mm"]}).performance
+        for q in ("max_rack_force_N", "on_centre_rate_N_per_deg"):
+            assert row[q] == pytest.approx(alone[q], rel=1e-9), q
+    jac = linearise(bushed).jacobian_per_mm.loc["max_rack_force_N"]
+    assert jac["h1_radial_pct"] < 0 and jac["h7_axial_pct"] < 0
+    least = front.loc[front["max_rack_force_N"].idxmin()]
+    assert least["h1_radial_pct"] == pytest.approx(100.0, abs=1e-5)
+    assert least["h7_axial_pct"] == pytest.approx(100.0, abs=1e-5)
