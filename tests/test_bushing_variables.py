@@ -239,6 +239,7 @@ def test_a_whole_car_takes_its_front_rates():
     assert car.rate_names() == ("h1_radial_pct", "h1_axial_pct", "h7_radial_pct", "h7_axial_pct")
     msg = _message(lambda: car.with_offsets({"inner_track_rod_radial_pct": 10.0}))
     assert "inner_track_rod_radial_pct" in msg and "h7_axial_pct" in msg
+    assert "car.toml" in msg and "rear rates are no variables" in msg  # not "no bushing at"
     case = car.load_case
 
     def graph(problem, factors):

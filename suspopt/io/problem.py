@@ -216,12 +216,19 @@ class Problem:
         ``"--offset "``) and lists the ones it has."""
         if name in self.rate_names():
             return
+        joint = parse_rate_name(name)[0]
+        rear = getattr(getattr(self.load_case, "rear", None), "bushings", ())
+        if any(b.joint == joint for b in rear):
+            raise ProblemError(
+                f"{where}{name}: a rear bushing's rate of {self.source}; a whole car's rear rates are no "
+                f"variables, as its rear hardpoints are not (its front rates: "
+                f"{', '.join(self.rate_names()) or 'none'})"
+            )
         if not self.bushings:
             raise ProblemError(
                 f"{where}{name}: {self.source} has no bushings ([bushings.JOINT] tables), so no "
                 "bushing rate is a variable"
             )
-        joint = parse_rate_name(name)[0]
         raise ProblemError(
             f"{where}{name}: {self.source} has no bushing at {joint!r} (its rates: "
             f"{', '.join(self.rate_names())})"
