@@ -113,9 +113,8 @@ def evaluate(problem, offsets: dict | None = None, convention: str = "iso") -> R
     if convention not in CONVENTIONS:
         raise ProblemError(f"convention: {convention!r} is not one of {', '.join(CONVENTIONS)}")
     offsets = dict(offsets or {})
-    config = problem.with_offsets(offsets)
     if problem.load_case.kind == "vehicle":
-        return _evaluate_vehicle(problem, config, offsets, convention)
+        return _evaluate_vehicle(problem, offsets, convention)
     engine = engine_for(problem)
     hp = problem.design_vector(offsets)[None, :]
     factors = engine.design_factors(hp, convention)[0]
@@ -215,7 +214,7 @@ def vehicle_outcome(problem, hp) -> VehicleOutcome:
     )
 
 
-def _evaluate_vehicle(problem, config, offsets: dict, convention: str) -> Result:
+def _evaluate_vehicle(problem, offsets: dict, convention: str) -> Result:
     """:func:`evaluate` of a whole-car problem: the front corner's design factors and the whole
     car's curve and on-centre performance (:func:`vehicle_outcome`)."""
     from suspopt.core import maths as m
