@@ -328,3 +328,21 @@ def test_a_pareto_front_takes_rates_in_its_design_space(bushed):
     least = front.loc[front["max_rack_force_N"].idxmin()]
     assert least["h1_radial_pct"] == pytest.approx(100.0, abs=1e-5)
     assert least["h7_axial_pct"] == pytest.approx(100.0, abs=1e-5)
+
+
+def test_a_sample_that_takes_a_rate_below_zero_is_a_failed_sample(bushed):
+    """A Monte Carlo sample beyond -100 % of a rate (1 in 44 at the largest sigma, 50 %) is a
+    negative stiffness: no design, though its solve closes on a number (1805 N for h1 radial at
+    -110 %). It fails, naming the rate(s); the other rows keep the forward model's values."""
+    from suspopt.studies.tolerance import evaluate_offsets
+
+    samples = pd.DataFrame({"h1_radial_pct": [0.0, -110.0, -150.0, 20.0],
+                            "h7_axial_pct": [0.0, 0.0, -120.0, -100.0]})  # fmt: skip
+    rows = evaluate_offsets(bushed, samples)
+    assert rows["converged"].tolist() == [True, False, False, False]
+    assert rows["max_rack_force_N"].isna().tolist() == [False, True, True, True]
+    base = suspopt.evaluate(bushed).performance["max_rack_force_N"]
+    assert rows["max_rack_force_N"][0] == pytest.approx(base, rel=1e-12)
+    assert "h1_radial_pct" in rows["error"][1] and "h7_axial_pct" not in rows["error"][1]
+    assert "h1_radial_pct" in rows["error"][2] and "h7_axial_pct" in rows["error"][2]
+    assert rows["error"][3].startswith("h7_axial_pct: a change of -100 %")

@@ -60,6 +60,21 @@ def hardpoint_rows(problem, offsets: pd.DataFrame) -> np.ndarray:
     return hp
 
 
+def rate_failures(problem, hp: np.ndarray) -> dict:
+    """{row: why} of the rows of design vectors that are no design: a bushing rate's factor <= 0 (a
+    sample of a rate tolerance beyond -100 %: a rate of zero or below, whose solve may still close
+    on a number)."""
+    names = problem.rate_names()
+    if not names:
+        return {}
+    factors = hp[:, -len(names):]
+    return {
+        int(i): "; ".join(f"{k}: a change of {100 * (f - 1):.4g} % takes the rate to or below zero"
+                          for k, f in zip(names, factors[i], strict=True) if f <= 0)
+        for i in np.flatnonzero((factors <= 0).any(axis=1))
+    }  # fmt: skip
+
+
 def centring_counts(result: pd.DataFrame) -> dict:
     """The manifest's counts of designs that are not centring: those that failed for it (the rack
     force negative at every ay) and the converged ones whose force turns negative at high ay."""
@@ -119,15 +134,21 @@ def _frames(problem, offsets, hp, factors, names, batch, columns, point_ok):
     ``names``, the weave's values, centring, converged and error per row; the curve ``columns``
     ((name, index in the batch's curves), ...) per point with its ``point_ok``."""
     rows = offsets.copy()
+    why = rate_failures(problem, hp)
+    bad = np.zeros(len(hp), dtype=bool)
+    bad[list(why)] = True
+    converged = batch.converged & ~bad
     for j, name in enumerate(DESIGN_FACTORS):
         rows[name] = factors[:, j]
     for j, name in enumerate(names):  # failed rows are NaN there, so <NA> (null) here
-        rows[name] = pd.array(batch.performance[:, j], dtype="Float64")
-    add_weave_columns(problem, rows, hp, batch.converged)
+        rows[name] = pd.array(np.where(bad, np.nan, batch.performance[:, j]), dtype="Float64")
+    add_weave_columns(problem, rows, hp, converged)
     # the rack force positive at every grid ay > 0; <NA> where the curve did not converge
-    rows["centring"] = pd.array(list(batch.centring), dtype="boolean")
-    rows["converged"] = batch.converged
-    rows["error"] = batch.errors
+    rows["centring"] = pd.array([None if b else c for b, c in zip(bad, batch.centring, strict=True)],
+                                dtype="boolean")  # fmt: skip
+    rows["converged"] = converged
+    rows["error"] = [why.get(i, e) for i, e in enumerate(batch.errors)]
+    point_ok = point_ok & ~bad[:, None]
     k = batch.curves.shape[1]
     curves = pd.DataFrame({"config_id": np.repeat(offsets.index.to_numpy(), k)})
     for name, j in columns:
