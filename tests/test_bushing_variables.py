@@ -346,3 +346,13 @@ def test_a_sample_that_takes_a_rate_below_zero_is_a_failed_sample(bushed):
     assert "h1_radial_pct" in rows["error"][1] and "h7_axial_pct" not in rows["error"][1]
     assert "h1_radial_pct" in rows["error"][2] and "h7_axial_pct" in rows["error"][2]
     assert rows["error"][3].startswith("h7_axial_pct: a change of -100 %")
+
+
+def test_a_tolerance_result_keeps_rate_changes_apart_from_offsets(bushed):
+    """tolerance.json at a design with a point moved and a rate changed: the offset under
+    offsets_mm, the rate's change [%] under rate_changes_pct (not listed as millimetres)."""
+    result = tolerance(bushed, {"h1_radial_pct": 10.0}, offsets={"h3_dz_mm": 2.0, "h7_axial_pct": 30.0})
+    doc = result.to_dict()
+    assert doc["offsets_mm"] == {"h3_dz_mm": 2.0}
+    assert doc["rate_changes_pct"] == {"h7_axial_pct": 30.0}
+    assert doc["sigmas_pct"]["h1_radial_pct"] == 10.0

@@ -452,6 +452,7 @@ class ToleranceResult:
 
     def to_dict(self) -> dict:
         clean = finite_or_none
+        changes = {k: v for k, v in self.offsets.items() if parse_rate_name(k) is not None}  # [%]
         doc = {
             "nominal": {k: clean(v) for k, v in self.nominal.items()},
             "first_order": {
@@ -468,7 +469,8 @@ class ToleranceResult:
             "sigma_ratio_monte_carlo_over_first_order": {k: clean(v) for k, v in self.agreement().items()},
             "sigmas_mm": dict(self.sigmas_mm),
             **({"sigmas_pct": dict(self.sigmas_pct)} if self.sigmas_pct else {}),
-            "offsets_mm": dict(self.offsets),
+            "offsets_mm": {k: v for k, v in self.offsets.items() if k not in changes},
+            **({"rate_changes_pct": changes} if changes else {}),
             "maximum_at_ay_max": self.at_end,
             "linearisation_agrees_with_forward_model": self.agree,
             "notes": list(self.notes),
