@@ -356,3 +356,19 @@ def test_a_tolerance_result_keeps_rate_changes_apart_from_offsets(bushed):
     assert doc["offsets_mm"] == {"h3_dz_mm": 2.0}
     assert doc["rate_changes_pct"] == {"h7_axial_pct": 30.0}
     assert doc["sigmas_pct"]["h1_radial_pct"] == 10.0
+
+
+def test_tolerances_of_a_bushed_problem_serve_one_without_its_bushings(bushed):
+    """Tolerances read for the bushed problem but naming no rate (its rates at sigma 0) on the rigid
+    problem: the same first order and Monte Carlo as tolerances read for the rigid problem itself
+    (the Monte Carlo failed on the rates' columns before); a rate with a sigma is still refused."""
+    rigid = suspopt.load_problem()
+    doc = {"tolerances": {"default_sigma_mm": 0.5}}
+    theirs = tolerance(rigid, tolerances_from_dict(doc, bushed, "tol.toml"), monte_carlo=3, seed=1)
+    own = tolerance(rigid, tolerances_from_dict(doc, rigid, "tol.toml"), monte_carlo=3, seed=1)
+    assert theirs.failed_samples == 0
+    assert theirs.first_order == own.first_order
+    assert theirs.monte_carlo == own.monte_carlo
+    with_rate = tolerances_from_dict({"tolerances": {"h1_radial_pct": 5.0}}, bushed, "tol.toml")
+    msg = _message(lambda: tolerance(rigid, with_rate))
+    assert "tol.toml" in msg and "h1_radial_pct" in msg and "no bushings" in msg

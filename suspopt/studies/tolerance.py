@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -198,10 +198,14 @@ def as_tolerances(sigmas, suspension) -> Tolerances:
     if isinstance(sigmas, Tolerances):
         if list(sigmas.sigmas_mm) != list(offsets_of(suspension)):
             raise ProblemError(f"{sigmas.source}: these tolerances are not for a {suspension} corner")
+        if problem is None:
+            return sigmas
         for name in sigmas.sigmas_pct:
-            if problem is not None and sigmas.sigmas_pct[name]:
+            if sigmas.sigmas_pct[name]:
                 problem.check_rate_name(name, f"{sigmas.source}: tolerances.")
-        return sigmas
+        # a rate of another problem at sigma 0 scatters nothing, but its column would reach the model
+        ours = {k: v for k, v in sigmas.sigmas_pct.items() if k in problem.rate_names()}
+        return sigmas if ours == sigmas.sigmas_pct else replace(sigmas, sigmas_pct=ours)
     if isinstance(sigmas, int | float) and not isinstance(sigmas, bool):
         return tolerances_from_dict({"tolerances": {"default_sigma_mm": sigmas}}, owner)
     if isinstance(sigmas, dict):
