@@ -173,6 +173,9 @@ def test_inverse_on_rates_only_reaches_a_force_between_rigid_and_compliant(bushe
     assert result.status == "solved", result.message
     assert result.agree
     assert set(result.rates) == {"h1_radial_pct", "h7_axial_pct"}
+    assert result.chosen.startswith("smallest change")  # its message: the norm's mixed units named
+    norm = math.hypot(*(v["change_pct"] for v in result.rates.values()))
+    assert f"of the hardpoints and bushing rates found ({norm:.4g}: mm and %" in result.message
     assert all(v["change_pct"] > 0 for v in result.rates.values())  # stiffer
     assert result.achieved["max_rack_force_N"] == pytest.approx(target, rel=1e-3)
     rates = {b.joint: b for b in bushed.bushings}

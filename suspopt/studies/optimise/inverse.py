@@ -304,7 +304,7 @@ def _active_set(nlp: TargetNlp, targets: Targets, z, achieved: dict, report: lis
 
 
 def _status(forward, all_met: bool, best: dict, report: list, active: list, agree,
-            unit: str = "mm") -> tuple[str, str]:  # fmt: skip
+            rates: bool = False) -> tuple[str, str]:  # fmt: skip
     """The result's status and the message that explains it."""
     from_start = best["opt"] is None
     if not forward.converged:
@@ -316,7 +316,9 @@ def _status(forward, all_met: bool, best: dict, report: list, active: list, agre
         elif from_start:
             msg += f" by the design of {best['source']} itself (no IPOPT solution did better)"
         elif best["source"].startswith("smallest change"):
-            msg += f", with the smallest change of the hardpoints found ({best['norm_mm']:.4g} {unit})"
+            what = "hardpoints and bushing rates" if rates else "hardpoints"
+            unit = ": mm and % of the rates together" if rates else " mm"
+            msg += f", with the smallest change of the {what} found ({best['norm_mm']:.4g}{unit})"
     else:
         missed = [e["name"] for e in report if not e["met"]]
         status = "unreachable"
@@ -427,8 +429,8 @@ def _result(problem, targets: Targets, nlp: TargetNlp, best: dict, tol, conventi
         if agree is not None and opt_sigma:
             agree = agree and all(nlp.sigma_agrees(k, v, sigma[k], achieved[k]) for k, v in opt_sigma.items())
     active = _active_set(nlp, targets, best["z"], achieved, report)
-    unit = "mm" if not any(parse_rate_name(k) for k in nlp.names) else "mm and % of the rates together"
-    status, message = _status(forward, all_met, best, report, active, agree, unit)
+    rates = any(parse_rate_name(k) is not None for k in nlp.names)
+    status, message = _status(forward, all_met, best, report, active, agree, rates)
     return InverseResult(
         status=status, message=message, offsets_mm=moves, hardpoints_mm=dict(config.hardpoints_mm),
         achieved=achieved, optimiser={} if best["opt"] is None else dict(best["opt"]), targets=report,
