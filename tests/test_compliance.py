@@ -239,6 +239,32 @@ def test_suspopt_kc_writes_the_rig_values_and_refuses_bad_input(tmp_path, bushed
     assert "no [bushings.JOINT] tables" in capsys.readouterr().err
 
 
+def test_suspopt_kc_gives_no_number_for_a_rig_that_does_not_hold(tmp_path, capsys):
+    """Bushings of 1 N/mm under 20 kN: the rig's equilibrium does not close at every load (the slopes
+    were printed as numbers, 1.6e8 mm/kN). Exit 1, every value empty in kc_values.csv and null in
+    the JSON, no figures."""
+    import json
+
+    import pandas as pd
+
+    from suspopt.cli import main
+
+    text = BUSHED.read_text("utf-8")
+    soft = tmp_path / "soft.toml"
+    soft.write_text("\n".join(
+        f"{line.split('=')[0].strip()} = 1.0" if line.startswith(("radial_N_per_mm", "axial_N_per_mm"))
+        else line for line in text.splitlines()
+    ))  # fmt: skip
+    assert load_problem(soft).bushings and all(b.radial_N_per_mm == 1.0 for b in load_problem(soft).bushings)
+    out = tmp_path / "kc"
+    capsys.readouterr()
+    assert main(["kc", str(soft), "--lateral-N", "20000", "--points", "3", "--out", str(out), "--json"]) == 1
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["converged"] is False and set(doc["values"].values()) == {None}
+    assert pd.read_csv(out / "kc_values.csv")["number"].isna().all()
+    assert {p.name for p in out.iterdir()} == {"kc.csv", "kc_values.csv"}
+
+
 def test_derivatives_flow_through_the_rootfinder(bushed, rig):
     """d(toe)/d(hardpoints) of the solved pose (implicit-function theorem) against central differences."""
     hp = flat_m(bushed.hardpoints_mm)

@@ -77,6 +77,8 @@ def run(args) -> int:
     out = output_dir(args.out, "--out")
     table, values, converged = kc_tests(KCRig(config), flat_m(config.hardpoints_mm), lateral, aligning,
                                         longitudinal, args.points)
+    if not converged:  # a slope from loads the rig did not hold is no number
+        values = dict.fromkeys(values)
     table.to_csv(out / "kc.csv", index=False)
     pd.DataFrame({"value": list(values), "number": list(values.values())}).to_csv(
         out / "kc_values.csv", index=False)
@@ -96,7 +98,7 @@ def run(args) -> int:
               f"±{longitudinal:g} N longitudinal")
         for k, v in values.items():
             unit = next(u for suffix, u in UNITS.items() if k.endswith(suffix))
-            print(f"  {k:<44s}{v:12.4f} {unit}")
+            print(f"  {k:<44s}{'-' if v is None else f'{v:12.4f}':>12s} {unit}")
         if not converged:
-            print("note: the rig's equilibrium did not converge at every load; no figures")
+            print("note: the rig's equilibrium did not converge at every load; no values, no figures")
     return 0 if converged else 1
