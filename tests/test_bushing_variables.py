@@ -173,6 +173,9 @@ def test_inverse_on_rates_only_reaches_a_force_between_rigid_and_compliant(bushe
     assert result.status == "solved", result.message
     assert result.agree
     assert set(result.rates) == {"h1_radial_pct", "h7_axial_pct"}
+    assert result.chosen.startswith("smallest change")  # its message: the norm's mixed units named
+    norm = math.hypot(*(v["change_pct"] for v in result.rates.values()))
+    assert f"of the hardpoints and bushing rates found ({norm:.4g}: mm and %" in result.message
     assert all(v["change_pct"] > 0 for v in result.rates.values())  # stiffer
     assert result.achieved["max_rack_force_N"] == pytest.approx(target, rel=1e-3)
     rates = {b.joint: b for b in bushed.bushings}
@@ -239,6 +242,7 @@ def test_a_whole_car_takes_its_front_rates():
     assert car.rate_names() == ("h1_radial_pct", "h1_axial_pct", "h7_radial_pct", "h7_axial_pct")
     msg = _message(lambda: car.with_offsets({"inner_track_rod_radial_pct": 10.0}))
     assert "inner_track_rod_radial_pct" in msg and "h7_axial_pct" in msg
+    assert "car.toml" in msg and "rear rates are no variables" in msg  # not "no bushing at"
     case = car.load_case
 
     def graph(problem, factors):
@@ -299,3 +303,75 @@ def test_a_robust_inverse_takes_the_rate_tolerances(bushed):
     assert e["sigma"] > 0.1  # N
     assert e["sigma_optimiser"] == pytest.approx(e["sigma"], rel=1e-9)
     assert 1846.0 <= e["band"][0] and e["band"][1] <= 1849.5
+
+
+def test_a_pareto_front_takes_rates_in_its_design_space(bushed):
+    """`suspopt pareto` with two rates and one offset free: every point lists the rates' changes [%]
+    inside their bounds, and its two objectives are those of the problem with its bushings scaled
+    by hand and its point moved, on its own graph, to 1e-9. Stiffer h1 radial and h7 axial rates
+    bring the maximum rack force toward the rigid corner's lower one (their Jacobian columns are
+    negative), so the anchor of the least force holds both at their upper bound."""
+    from suspopt.studies.optimise.pareto import pareto
+
+    objectives = "max_rack_force_N:min,on_centre_rate_N_per_deg:max"
+    rates = {"h1_radial_pct": [-50.0, 100.0], "h7_axial_pct": [-50.0, 100.0]}
+    space = {**FIXED, "h3_dx_mm": [-5.0, 5.0], **rates}
+    targets = targets_from_dict({"design_space": space}, "rates.toml", require_targets=False)
+    result = pareto(bushed, objectives, targets, points=3, starts=1, seed=0)
+    front = result.front()
+    assert len(front) == 3
+    for _, row in front.iterrows():
+        changes = {k: row[k] for k in ("h1_radial_pct", "h7_axial_pct")}
+        assert all(-50.0 - 1e-6 <= v <= 100.0 + 1e-6 for v in changes.values())
+        alone = suspopt.evaluate(by_hand(bushed, changes), {"h3_dx_mm": row["h3_dx_mm"]}).performance
+        for q in ("max_rack_force_N", "on_centre_rate_N_per_deg"):
+            assert row[q] == pytest.approx(alone[q], rel=1e-9), q
+    jac = linearise(bushed).jacobian_per_mm.loc["max_rack_force_N"]
+    assert jac["h1_radial_pct"] < 0 and jac["h7_axial_pct"] < 0
+    least = front.loc[front["max_rack_force_N"].idxmin()]
+    assert least["h1_radial_pct"] == pytest.approx(100.0, abs=1e-5)
+    assert least["h7_axial_pct"] == pytest.approx(100.0, abs=1e-5)
+
+
+def test_a_sample_that_takes_a_rate_below_zero_is_a_failed_sample(bushed):
+    """A Monte Carlo sample beyond -100 % of a rate (1 in 44 at the largest sigma, 50 %) is a
+    negative stiffness: no design, though its solve closes on a number (1805 N for h1 radial at
+    -110 %). It fails, naming the rate(s); the other rows keep the forward model's values."""
+    from suspopt.studies.tolerance import evaluate_offsets
+
+    samples = pd.DataFrame({"h1_radial_pct": [0.0, -110.0, -150.0, 20.0],
+                            "h7_axial_pct": [0.0, 0.0, -120.0, -100.0]})  # fmt: skip
+    rows = evaluate_offsets(bushed, samples)
+    assert rows["converged"].tolist() == [True, False, False, False]
+    assert rows["max_rack_force_N"].isna().tolist() == [False, True, True, True]
+    base = suspopt.evaluate(bushed).performance["max_rack_force_N"]
+    assert rows["max_rack_force_N"][0] == pytest.approx(base, rel=1e-12)
+    assert "h1_radial_pct" in rows["error"][1] and "h7_axial_pct" not in rows["error"][1]
+    assert "h1_radial_pct" in rows["error"][2] and "h7_axial_pct" in rows["error"][2]
+    assert rows["error"][3].startswith("h7_axial_pct: a change of -100 %")
+
+
+def test_a_tolerance_result_keeps_rate_changes_apart_from_offsets(bushed):
+    """tolerance.json at a design with a point moved and a rate changed: the offset under
+    offsets_mm, the rate's change [%] under rate_changes_pct (not listed as millimetres)."""
+    result = tolerance(bushed, {"h1_radial_pct": 10.0}, offsets={"h3_dz_mm": 2.0, "h7_axial_pct": 30.0})
+    doc = result.to_dict()
+    assert doc["offsets_mm"] == {"h3_dz_mm": 2.0}
+    assert doc["rate_changes_pct"] == {"h7_axial_pct": 30.0}
+    assert doc["sigmas_pct"]["h1_radial_pct"] == 10.0
+
+
+def test_tolerances_of_a_bushed_problem_serve_one_without_its_bushings(bushed):
+    """Tolerances read for the bushed problem but naming no rate (its rates at sigma 0) on the rigid
+    problem: the same first order and Monte Carlo as tolerances read for the rigid problem itself
+    (the Monte Carlo failed on the rates' columns before); a rate with a sigma is still refused."""
+    rigid = suspopt.load_problem()
+    doc = {"tolerances": {"default_sigma_mm": 0.5}}
+    theirs = tolerance(rigid, tolerances_from_dict(doc, bushed, "tol.toml"), monte_carlo=3, seed=1)
+    own = tolerance(rigid, tolerances_from_dict(doc, rigid, "tol.toml"), monte_carlo=3, seed=1)
+    assert theirs.failed_samples == 0
+    assert theirs.first_order == own.first_order
+    assert theirs.monte_carlo == own.monte_carlo
+    with_rate = tolerances_from_dict({"tolerances": {"h1_radial_pct": 5.0}}, bushed, "tol.toml")
+    msg = _message(lambda: tolerance(rigid, with_rate))
+    assert "tol.toml" in msg and "h1_radial_pct" in msg and "no bushings" in msg
