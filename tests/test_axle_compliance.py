@@ -13,7 +13,7 @@ import suspopt
 from suspopt.core import maths as m
 from suspopt.corners.hardpoints import flat_m
 from suspopt.model.axle import POINT, AxleGraph
-from tests.test_compliance import DW_BUSHINGS
+from tests.test_compliance import DW_BUSHINGS, central_difference
 
 ROOT = Path(__file__).resolve().parents[1]
 BUSHED = ROOT / "problems" / "thesis_mcpherson_bushings.toml"
@@ -132,12 +132,8 @@ def test_derivatives_flow_through_the_compliant_axle():
     h = m.MX.sym("h", hp.size)
     force = graph.point(h, 5.0, 0.0)[POINT.index("rack_force_N")]
     exact = m.to_numpy(m.Function("d", [h], [m.jacobian(force, h)])(hp)).ravel()
-    step = 1e-6
     for i in (6, 8, 11, 20):  # h3x, h3z, h4z, h7z
-        up, down = hp.copy(), hp.copy()
-        up[i] += step
-        down[i] -= step
-        diff = (point(graph, up, 5.0)["rack_force_N"] - point(graph, down, 5.0)["rack_force_N"]) / (2 * step)
+        diff = central_difference(lambda v: point(graph, v, 5.0)["rack_force_N"], hp, i, 1e-6)
         assert exact[i] == pytest.approx(diff, rel=1e-5, abs=1e-6 * np.abs(exact).max())
     assert np.abs(exact).max() > 1e3  # N/m
 

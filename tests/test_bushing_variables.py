@@ -24,7 +24,7 @@ from suspopt.model.axle import AxleGraph
 from suspopt.studies.optimise.inverse import inverse
 from suspopt.studies.optimise.targets import targets_from_dict
 from suspopt.studies.tolerance import linearise, tolerance, tolerances_from_dict
-from tests.test_compliance import DW_BUSHINGS
+from tests.test_compliance import DW_BUSHINGS, central_difference
 
 ROOT = Path(__file__).resolve().parents[1]
 BUSHED = ROOT / "problems" / "thesis_mcpherson_bushings.toml"
@@ -266,13 +266,11 @@ def test_a_whole_car_takes_its_front_rates():
     force = g.outputs(z, 4.0, h)[0][OUT.index("rack_force_N")]
     exact = m.to_numpy(m.Function("d", [h], [m.jacobian(force, h)])(hp)).ravel()
     n = len(flat_m(car.hardpoints_mm))
+    def force_at_4(v):
+        return g.solve(v, grid, grip=False, performance=False).columns["rack_force_N"][-1]
+
     for j in (n, n + 3):  # the factors of h1's radial and h7's axial rate
-        up, down = hp.copy(), hp.copy()
-        up[j] += 1e-4
-        down[j] -= 1e-4
-        f_up, f_down = (g.solve(v, grid, grip=False, performance=False).columns["rack_force_N"][-1]
-                        for v in (up, down))  # fmt: skip
-        assert exact[j] == pytest.approx((f_up - f_down) / 2e-4, rel=1e-5)
+        assert exact[j] == pytest.approx(central_difference(force_at_4, hp, j, 1e-4), rel=1e-5)
         assert abs(exact[j]) > 0.1
 
 

@@ -272,14 +272,18 @@ def test_derivatives_flow_through_the_rootfinder(bushed, rig):
     h = m.MX.sym("h", hp.size)
     toe = rig.solve(h, loads[0:3], loads[3:6], loads[6:9])[0][0]
     exact = m.to_numpy(m.Function("d", [h], [m.jacobian(toe, h)])(hp)).ravel()
-    step = 1e-6
     for i in (0, 5, 11, 20):  # h1x, h2z, h4z, h7z
-        up, down = hp.copy(), hp.copy()
-        up[i] += step
-        down[i] -= step
-        diff = (rig.pose(up, loads)[0]["toe_deg"] - rig.pose(down, loads)[0]["toe_deg"]) / (2 * step)
+        diff = central_difference(lambda v: rig.pose(v, loads)[0]["toe_deg"], hp, i, 1e-6)
         assert exact[i] == pytest.approx(diff, rel=1e-5, abs=1e-6 * np.abs(exact).max())
     assert np.abs(exact).max() > 0.1
+
+
+def central_difference(f, hp, i, step):
+    """(f(hp + step e_i) - f(hp - step e_i)) / (2 step), hp a NumPy vector."""
+    up, down = hp.copy(), hp.copy()
+    up[i] += step
+    down[i] -= step
+    return (f(up) - f(down)) / (2 * step)
 
 
 def test_a_double_wishbone_file_takes_its_own_joints():

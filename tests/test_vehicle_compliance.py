@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_vehicle_equilibrium import ground_frame, row_at, wheel_loads
+from test_vehicle_equilibrium import balanced_rows, row_at
 
 from suspopt.core import maths as m
 from suspopt.corners.compliance import Bushing
@@ -149,24 +149,12 @@ def test_five_whole_car_balances(problem, compliant):
     cog = 1e-3 * np.array([h8[0] + car.cog_behind_front_axle_mm, 0, ground + car.cog_height_mm])
     assert rear_centre[2] - problem.load_case.rear.loaded_radius_mm == pytest.approx(ground, abs=1e-9)
     weight = car.mass_kg * G
-    assert curve.converged.all()
-    for i, ay in enumerate(curve.ay_mps2):
-        row = row_at(curve, i)
-        n, fwd, left = ground_frame(row["roll_deg"], row["pitch_deg"])
-        b = math.radians(row["body_slip_deg"])
-        v_hat = math.cos(b) * fwd + math.sin(b) * left
-        total, moment = np.zeros(3), np.zeros(3)
+    rows = 0
+    for row, _, _, _ in balanced_rows(curve, cog, car.mass_kg, car.cog_height_mm):
+        rows += 1
         for w in WHEELS:
-            force, mz, contact = wheel_loads(row, w)
-            total += force
-            moment += np.cross(contact - cog, force) + mz
-        assert abs(total @ np.cross(n, v_hat) - car.mass_kg * ay) < 1e-9 * weight
-        assert abs(total @ n - weight) < 1e-9 * weight
-        assert np.max(np.abs(moment)) < 1e-9 * weight
-        d = 1e-3 * (car.cog_height_mm + row["heave_mm"])
-        for w in WHEELS:
-            assert abs(n @ (wheel_loads(row, w)[2] - cog) + d) < 1e-12
             assert abs(row[f"{w}_q_N"]) < 1e-9 * weight  # each held coordinate's balance
+    assert rows == len(curve.ay_mps2)
 
 
 # -- compliance steer against the rig --------------------------------------------------------------

@@ -106,10 +106,13 @@ def test_static_design_is_the_equilibrium(car, curve):
     assert abs(front - FRONT_MASS * G) < 1e-9 * MASS * G  # the thesis' front-axle load
 
 
-def test_five_whole_car_balances(car, curve):
-    _, _, cog = car
+def balanced_rows(curve, cog, mass, cog_height_mm):
+    """Each point of ``curve`` (row, ground normal n, unit velocity of G, tyre force resultant),
+    after checking from its per-wheel outputs alone, to 1e-9 of m g, the five whole-car balances
+    (the force normal to G's velocity m ay, the vertical m g, no moment about G in yaw, roll and
+    pitch [N m]) and each contact point on the ground, n . (P - G) = -d (1e-12 m)."""
     assert curve.converged.all()
-    weight = MASS * G
+    weight = mass * G
     for i, ay in enumerate(curve.ay_mps2):
         row = row_at(curve, i)
         n, fwd, left = ground_frame(row["roll_deg"], row["pitch_deg"])
@@ -120,15 +123,19 @@ def test_five_whole_car_balances(car, curve):
             force, mz, contact = wheel_loads(row, w)
             total += force
             moment += np.cross(contact - cog, force) + mz
-        assert abs(total @ np.cross(n, v_hat) - MASS * ay) < 1e-9 * weight
+        assert abs(total @ np.cross(n, v_hat) - mass * ay) < 1e-9 * weight
         assert abs(total @ n - weight) < 1e-9 * weight
-        assert np.max(np.abs(moment)) < 1e-9 * weight  # yaw, roll and pitch about G [N m]
-        # the drag the model leaves unbalanced is the force along the velocity
-        assert abs(-(total @ v_hat) - row["drag_N"]) < 1e-9 * weight
-        # each contact point on the ground n . (P - G) = -d
-        d = COG_HEIGHT_MM * 1e-3 + row["heave_mm"] * 1e-3
+        assert np.max(np.abs(moment)) < 1e-9 * weight
+        d = 1e-3 * (cog_height_mm + row["heave_mm"])
         for w in WHEELS:
             assert abs(n @ (wheel_loads(row, w)[2] - cog) + d) < 1e-12
+        yield row, n, v_hat, total
+
+
+def test_five_whole_car_balances(car, curve):
+    for row, _, v_hat, total in balanced_rows(curve, car[2], MASS, COG_HEIGHT_MM):
+        # the drag the model leaves unbalanced is the force along the velocity
+        assert abs(-(total @ v_hat) - row["drag_N"]) < 1e-9 * MASS * G
 
 
 def _closure_solver(graph, corner):
