@@ -231,7 +231,9 @@ def test_suspopt_kc_writes_the_rig_values_and_refuses_bad_input(tmp_path, bushed
     assert values["aligning_steer_deg_per_kNm"] == pytest.approx((plus - minus) / 0.2, rel=1e-9)
     plus, minus = (rig.pose(hp, load_vector("lateral", s))[0]["contact_dy_mm"] for s in (2000.0, -2000.0))
     assert values["lateral_compliance_mm_per_kN"] == pytest.approx((plus - minus) / 4.0, rel=1e-9)
-    assert len(pd.read_csv(out / "kc.csv")) == 4 * 3
+    points = pd.read_csv(out / "kc.csv")
+    assert len(points) == 4 * 3
+    assert points.converged.all() and (points.residual < 1e-9).all()
     capsys.readouterr()
     assert main(["kc", str(BUSHED), "--out", str(out), "--lateral-N", "0"]) == 2
     assert "--lateral-N: must be in (0, 20000]" in capsys.readouterr().err
@@ -262,6 +264,7 @@ def test_suspopt_kc_gives_no_number_for_a_rig_that_does_not_hold(tmp_path, capsy
     doc = json.loads(capsys.readouterr().out)
     assert doc["converged"] is False and set(doc["values"].values()) == {None}
     assert pd.read_csv(out / "kc_values.csv")["number"].isna().all()
+    assert not pd.read_csv(out / "kc.csv").converged.all()  # the points say which did not close
     assert {p.name for p in out.iterdir()} == {"kc.csv", "kc_values.csv"}
 
 

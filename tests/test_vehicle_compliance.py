@@ -376,4 +376,7 @@ def test_suspopt_kc_puts_the_rear_corner_on_the_rig(tmp_path, capsys):
     assert main(["kc", str(CAR), "--axle", "rear", "--out", str(out)]) == 2
     assert "no [rear.bushings.JOINT] tables" in capsys.readouterr().err
     assert main(["kc", str(live), "--axle", "rear", "--offset", "h3_dz_mm=1", "--out", str(out)]) == 2
-    assert "--offset: the rear corner's hardpoints are not design variables" in capsys.readouterr().err
+    assert "--offset: the rear corner's hardpoints and bushing rates are not design variables" in (
+        capsys.readouterr().err)
+    assert main(["kc", str(live), "--axle", "rear", "--offset", "h1_radial_pct=10", "--out", str(out)]) == 2
+    assert "hardpoints and bushing rates are not design variables" in capsys.readouterr().err

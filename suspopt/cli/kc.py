@@ -66,8 +66,8 @@ def run(args) -> int:
         from suspopt.io.problem import rear_corner_problem
 
         if args.offset:
-            raise ProblemError("--offset: the rear corner's hardpoints are not design variables; leave it "
-                               "out with --axle rear")  # fmt: skip
+            raise ProblemError("--offset: the rear corner's hardpoints and bushing rates are not design "
+                               "variables; leave it out with --axle rear")  # fmt: skip
         problem = replace(rear_corner_problem(problem), bushings=problem.load_case.rear.bushings)
         tables = "[rear.bushings.JOINT]"
     if not problem.bushings:

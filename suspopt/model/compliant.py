@@ -124,7 +124,8 @@ def kc_tests(rig: KCRig, hp, lateral_n: float, aligning_nm: float, longitudinal_
         for value in np.linspace(-amplitude[test], amplitude[test], points):
             out, q, res = rig.pose(hp, load_vector(test, value))
             worst = max(worst, res) if np.isfinite(res) else math.inf
-            rows.append({"test": test, "load": value, **out, **dict(zip(rig.joints, q, strict=True))})
+            rows.append({"test": test, "load": value, **out, **dict(zip(rig.joints, q, strict=True)),
+                         "residual": res, "converged": bool(np.isfinite(res) and res < 1e-9)})  # fmt: skip
     table = pd.DataFrame(rows)
     values = {}
     for test, disp, stem in TESTS:
