@@ -135,6 +135,15 @@ def material_velocity(x, x_dot, point):
     return pose_origin(x_dot) + m.cross(angular_velocity(e, e_dot), point - pose_origin(x))
 
 
+def load_power(x, point, force, moment):
+    """The virtual power of a force at the knuckle's material point at ``point`` and a moment on
+    the knuckle, as a function of the pose rate xd (linear in it): its gradient in xd is the
+    loads' generalised force, and at xd = dx/ds their generalised force on s."""
+    e = pose_quaternion(x)
+    return lambda xd: (m.dot(force, material_velocity(x, xd, point))
+                       + m.dot(moment, angular_velocity(e, pose_quaternion(xd))))  # fmt: skip
+
+
 def ground_normal(roll_rad):
     """Normal of the ground seen from the body, rolled by phi with its left side dropping."""
     return m.vertcat(0, -m.sin(roll_rad), m.cos(roll_rad))

@@ -29,7 +29,7 @@ from suspopt.corners.base import (
     angular_velocity,
     ground_inboard,
     ground_normal,
-    material_velocity,
+    load_power,
     pose_origin,
     pose_quaternion,
     state_pose,
@@ -58,6 +58,20 @@ def _turn_about(x, point, axis):
     e0, ev = pose_quaternion(x)[0], pose_quaternion(x)[1:4]
     return m.vertcat(m.cross(axis, pose_origin(x) - point), -0.5 * m.dot(axis, ev),
                      0.5 * (e0 * axis + m.cross(axis, ev)))  # fmt: skip
+
+
+def _rack_force_by_moments(corner, x, contact, force, moment, energy=None):
+    """The rack force's second method (docs/model.md §5): the tyre loads' moment about the
+    corner's steering axis at pose x over the track-rod lever arm; ``energy`` (of the pose x) the
+    rotational bushings' on the knuckle, whose moment about the axis is -dU/dphi (§12.6)."""
+    lower, upper = corner.steering_axis(x)
+    axis = m.unit(upper - lower)
+    m_axis = m.dot(axis, m.cross(contact - lower, force) + moment)
+    if energy is not None:
+        m_axis = m_axis - m.jacobian(energy, x) @ _turn_about(x, lower, axis)
+    outer = corner.outer_track_rod(x)
+    rod = m.unit(outer - corner.inner_track_rod(0))
+    return m_axis * rod[1] / m.dot(rod, m.cross(axis, outer - lower))
 
 
 class AxleGraph:
@@ -199,17 +213,9 @@ class AxleGraph:
         x_s = -m.solve(m.jacobian(closure, x), m.jacobian(closure, s))
         x_s = m.substitute(x_s, s, 0)
         contact, force, moment = self._tyre_loads(x, roll, loads)
-        om = pose_origin(x)
         omega = angular_velocity(pose_quaternion(x), pose_quaternion(x_s))
-        v_contact = pose_origin(x_s) + m.cross(omega, contact - om)
-        q_work = m.dot(force, v_contact) + m.dot(moment, omega)
-        # second method: moments about the steering axis, track-rod lever arm
-        lower, upper = c.steering_axis(x)
-        axis = m.unit(upper - lower)
-        m_axis = m.dot(axis, m.cross(contact - lower, force) + moment)
-        outer = c.outer_track_rod(x)
-        rod = m.unit(outer - c.inner_track_rod(0))
-        q_moment = m_axis * rod[1] / m.dot(rod, m.cross(axis, outer - lower))
+        q_work = load_power(x, contact, force, moment)(x_s)
+        q_moment = _rack_force_by_moments(c, x, contact, force, moment)  # the second method
         residual = m.norm_inf(m.vertcat(m.substitute(closure, s, 0), self.ground_residual(x, roll)))
         travel = c.wheel_centre(x)[2] - c.points[c.WHEEL_CENTRE][2]
         values = {"q_work_N": q_work, "q_moment_N": q_moment, "steer_rate_rad_per_m": omega[2],
@@ -249,10 +255,7 @@ class AxleGraph:
     def _power(self, x, roll, loads):
         """The virtual power of the tyre loads for a pose rate xd, at the material point now at the
         contact patch."""
-        contact, force, moment = self._tyre_loads(x, roll, loads)
-        e = pose_quaternion(x)
-        return lambda xd: (m.dot(force, material_velocity(x, xd, contact))
-                           + m.dot(moment, angular_velocity(e, pose_quaternion(xd))))  # fmt: skip
+        return load_power(x, *self._tyre_loads(x, roll, loads))
 
     @cached_property
     def static_bushing_forces(self):
@@ -283,13 +286,8 @@ class AxleGraph:
         rows = m.vertcat(eq["closure"], eq["pose"], eq["bushings"], ground)
         d = cc.displaced(q)
         contact, force, moment = self._tyre_loads(x, roll, loads)
-        lower, upper = d.steering_axis(x)
-        axis = m.unit(upper - lower)
-        m_axis = m.dot(axis, m.cross(contact - lower, force) + moment)
-        if cc.has_rotational:  # the rotational bushings' moment on the knuckle about the axis
-            m_axis = m_axis - m.jacobian(cc.rotational_energy(x, q), x) @ _turn_about(x, lower, axis)
-        outer = d.outer_track_rod(x)
-        rod = m.unit(outer - d.inner_track_rod(0))
+        energy = cc.rotational_energy(x, q) if cc.has_rotational else None
+        q_moment = _rack_force_by_moments(d, x, contact, force, moment, energy)
         xs, ss = m.sym("xs", POSE_SIZE), m.sym("ss")
         closure = d.residual(xs, length, ss)
         x_s = -m.solve(m.jacobian(closure, xs), m.jacobian(closure, ss))
@@ -298,7 +296,7 @@ class AxleGraph:
         c = self.corner
         values = {
             "q_work_N": eq["rack_force"],
-            "q_moment_N": m_axis * rod[1] / m.dot(rod, m.cross(axis, outer - lower)),
+            "q_moment_N": q_moment,
             "steer_rate_rad_per_m": omega[2],
             "travel_m": c.wheel_centre(x)[2] - c.points[c.WHEEL_CENTRE][2],
             "residual": m.norm_inf(rows),

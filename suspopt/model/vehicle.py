@@ -38,6 +38,7 @@ from suspopt.corners.base import (
     POSE_SIZE,
     STATE_SIZE,
     angular_velocity,
+    load_power,
     material_velocity,
     pose_origin,
     pose_quaternion,
@@ -275,11 +276,7 @@ class VehicleGraph:
         v_l = pose_origin(x_l) + m.cross(omega, contact_c - pose_origin(x))
         load_c = flip(force) + m.vertcat(0, 0, bar_force)
         moment_c = -flip(moment) if right else moment
-
-        def power(xd):  # the loads' virtual power for a pose rate xd, at the wheel's material point
-            return (m.dot(load_c, material_velocity(x, xd, contact_c))
-                    + m.dot(moment_c, angular_velocity(pose_quaternion(x), pose_quaternion(xd))))  # fmt: skip
-
+        power = load_power(x, contact_c, load_c, moment_c)  # at the wheel's material point
         extra = {}
         if cc is None:
             q_tyre = m.dot(load_c, v_l) + m.dot(moment_c, omega)
