@@ -11,6 +11,15 @@ def problem():
 
 
 @pytest.fixture(scope="session")
+def evaluated_car():
+    """(problem, its evaluate result) of problems/thesis_vehicle.toml, the whole thesis car."""
+    import suspopt
+
+    car = load_problem("problems/thesis_vehicle.toml")
+    return car, suspopt.evaluate(car)
+
+
+@pytest.fixture(scope="session")
 def engine(problem):
     return engine_for(problem)
 

@@ -16,9 +16,8 @@ FILE = "problems/thesis_vehicle.toml"
 
 
 @pytest.fixture(scope="module")
-def car():
-    problem = suspopt.load_problem(FILE)
-    return problem, suspopt.evaluate(problem)
+def car(evaluated_car):
+    return evaluated_car
 
 
 def test_the_thesis_car_is_evaluated(car):

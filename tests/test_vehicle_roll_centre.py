@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-import suspopt
 from suspopt.core import maths as m
 from suspopt.corners.base import POSE_SIZE, STATE_SIZE, pose_origin, pose_quaternion, quaternion_matrix
 from suspopt.corners.hardpoints import flat_m
@@ -11,13 +10,10 @@ from suspopt.io.problem import rear_corner_problem
 from suspopt.model.kinematic_sweeps import travel_curves
 from suspopt.model.vehicle import BODY, WHEELS, graph_for, ground_normal
 
-FILE = "problems/thesis_vehicle.toml"
-
 
 @pytest.fixture(scope="module")
-def car():
-    problem = suspopt.load_problem(FILE)
-    return problem, suspopt.evaluate(problem)
+def car(evaluated_car):
+    return evaluated_car
 
 
 def test_straight_ahead_they_are_the_corners_static_roll_centres(car):
