@@ -185,12 +185,13 @@ class VehicleOutcome:
     notes: list = field(default_factory=list)  # why an SPP is missing; a maximum at the curve's end
 
 
-def vehicle_outcome(problem, hp) -> VehicleOutcome:
+def vehicle_outcome(problem, hp, curve=None) -> VehicleOutcome:
     """The whole car's curve and performance for front hardpoints ``hp`` [m]
-    (:mod:`suspopt.model.vehicle`)."""
+    (:mod:`suspopt.model.vehicle`), from its :func:`~suspopt.model.vehicle.vehicle_curve` if
+    solved already (``curve``)."""
     from suspopt.model.vehicle import VEHICLE_PERFORMANCE, vehicle_curve
 
-    curve = vehicle_curve(problem, hp)
+    curve = vehicle_curve(problem, hp) if curve is None else curve
     table = pd.DataFrame(np.column_stack([curve.ay_mps2, *curve.columns.values()]),
                          columns=["ay_mps2", *curve.columns])  # fmt: skip
     table["converged"] = curve.converged

@@ -580,23 +580,106 @@ class VehicleGraph:
 
     def _solve(self, w0, e, p, hp, fold: bool = False) -> _Point:
         x, y, evaluate, _ = self._buffers()[fold]
-        nw, end = self._w, self._out_end
+        nw = self._w
         x[:nw], x[nw : 2 * nw], x[2 * nw], x[2 * nw + 1 :] = w0, e, p, hp
         evaluate()
-        col = y.copy()
+        return self._point(y.copy())
+
+    def _point(self, col) -> _Point:
+        """The :class:`_Point` of one output column of an :attr:`_arc` function."""
+        nw, end = self._w, self._out_end
         w, out, res = col[:nw], col[nw:end], float(col[end])
         dw, dout = col[end + 1 : end + 1 + nw], col[end + 1 + nw :]
         ok = bool(np.all(np.isfinite(w)) and np.isfinite(res) and res <= ACCEPT)
         return _Point(w[:-1], float(w[-1]), out, res, ok, dw, dout)
 
-    def _at(self, z0, ay, hp) -> _Point:
+    # The continuations below are generators: each compiled solve they need they ask for by
+    # yielding (w0, e, p, fold), and they are sent its _Point; what they return is their result.
+    # :meth:`run` answers one of them call by call; :meth:`run_batch` answers many in lockstep,
+    # each round's asks in one mapped call of the compiled function on threads. Either way each
+    # configuration sees the same sequence of solves, so its results are the same to the last bit.
+
+    def run(self, steps, hp):
+        """The result of the continuation ``steps`` (a generator of this class) for front
+        hardpoints ``hp`` [m], its solves called one after the other in this thread."""
+        hp = np.asarray(hp, dtype=float).ravel()
+        try:
+            ask = next(steps)
+            while True:
+                w0, e, p, fold = ask
+                ask = steps.send(self._solve(w0, e, p, hp, fold))
+        except StopIteration as done:
+            return done.value
+
+    def run_batch(self, steps: list, hps, threads: int) -> list:
+        """The results of the continuations ``steps``, one per row of ``hps`` [m], solved in
+        lockstep: each round, every continuation's pending solve is one column of a call of the
+        compiled function mapped over the round's columns on ``threads`` threads (CasADi's own,
+        outside the GIL)."""
+        hps = np.asarray(hps, dtype=float)
+        results, asks = [None] * len(steps), {}
+
+        def advance(i, point):
+            try:
+                asks[i] = next(steps[i]) if point is None else steps[i].send(point)
+            except StopIteration as done:
+                results[i] = done.value
+                asks.pop(i, None)
+
+        for i in range(len(steps)):
+            advance(i, None)
+        while asks:
+            for fold in (False, True):
+                rows = [i for i, ask in asks.items() if ask[3] == fold]
+                if rows:
+                    points = self._solve_columns([asks[i] for i in rows], hps[rows], fold, threads)
+                    for i, point in zip(rows, points, strict=True):
+                        advance(i, point)
+        return results
+
+    def _solve_columns(self, asks, hps, fold: bool, threads: int) -> list:
+        """The _Points of the solves ``asks`` ((w0, e, p, fold) each) at the rows of ``hps``, in
+        one call of the :attr:`_arc` function mapped over them."""
+        n, nw = len(asks), self._w
+        x, y, evaluate = self._mapped(fold, n, threads)
+        x[:, :nw] = [a[0] for a in asks]
+        x[:, nw : 2 * nw] = [a[1] for a in asks]
+        x[:, 2 * nw] = [a[2] for a in asks]
+        x[:, 2 * nw + 1 :] = hps
+        evaluate()
+        return [self._point(col) for col in y.copy()]
+
+    def _mapped(self, fold: bool, n: int, threads: int):
+        """This thread's (input, output, evaluate) of the :attr:`_arc` function ``fold`` mapped
+        over n columns on ``threads`` threads: arrays of n rows, a row a column (CasADi's storage
+        is column-major), read and written in place through a buffer; kept for reuse."""
+        maps = self._local.__dict__.setdefault("maps", {})
+        key = (fold, n, threads)
+        if key not in maps:
+            fn = self._arc[fold].map(n, "thread", threads)
+            buf, evaluate = fn.buffer()
+            x, y = np.zeros((n, self._arc[fold].nnz_in(0))), np.zeros((n, self._arc[fold].nnz_out(0)))
+            buf.set_arg(0, memoryview(x))
+            buf.set_res(0, memoryview(y))
+            maps[key] = (x, y, evaluate, buf, fn)  # buf and fn: the owners
+        return maps[key][:3]
+
+    def _at_steps(self, z0, ay):
         """Newton at ay from z0; the point's tangent is along ay (dz/day, 1)."""
-        return self._solve(np.append(z0, ay), self._e_ay, ay, hp)
+        return (yield (np.append(z0, ay), self._e_ay, ay, False))
+
+    def _step_steps(self, prev: _Point, ay):
+        """Solve at ay from the point prev (solved along ay): tangent predictor first, then plain."""
+        new = yield from self._at_steps(prev.z + prev.dw[:-1] * (ay - prev.ay), ay)
+        if new.ok:
+            return new
+        return (yield from self._at_steps(prev.z, ay))
+
+    def _at(self, z0, ay, hp) -> _Point:
+        return self.run(self._at_steps(z0, ay), hp)
 
     def _step(self, prev: _Point, ay, hp) -> _Point:
-        """Solve at ay from the point prev (solved along ay): tangent predictor first, then plain."""
-        new = self._at(prev.z + prev.dw[:-1] * (ay - prev.ay), ay, hp)
-        return new if new.ok else self._at(prev.z, ay, hp)
+        return self.run(self._step_steps(prev, ay), hp)
 
     def solve(self, hp, ay_grid, grip: bool = True, windows: dict | None = None,
               performance: bool = True, start: _Point | None = None) -> VehicleCurve:  # fmt: skip
@@ -604,12 +687,17 @@ class VehicleGraph:
 
         ay = 0 from the design; each next point from the last converged one. A point that fails
         is NaN with ``converged`` False, and the points after it are not tried. With ``grip``
-        the grip limit is the fold continued to from the last converged point (:meth:`_grip_limit`,
+        the grip limit is the fold continued to from the last converged point (:meth:`_grip_steps`,
         up to GRIP_MAX_MPS2). With ``windows`` (``{"on_centre_rate": (a0, a1), "drop_rate": (a0,
-        a1)}`` [m/s²]) the performance gains the SPPs of :meth:`spp`. ``performance=False`` leaves
+        a1)}`` [m/s²]) the performance gains the SPPs of :meth:`_spp_steps`. ``performance=False`` leaves
         the performance empty (a curve solved for its grip limit only). ``start``: the solution at
         ``ay_grid[0]`` from the design, where another curve of the same hp has it already.
         """
+        return self.run(self.solve_steps(hp, ay_grid, grip, windows, performance, start), hp)
+
+    def solve_steps(self, hp, ay_grid, grip: bool = True, windows: dict | None = None,
+                    performance: bool = True, start: _Point | None = None):  # fmt: skip
+        """:meth:`solve` as a continuation (a generator for :meth:`run` or :meth:`run_batch`)."""
         hp = np.asarray(hp, dtype=float).ravel()
         ay_grid = np.asarray(ay_grid, dtype=float)
         n = len(ay_grid)
@@ -621,9 +709,9 @@ class VehicleGraph:
             if i == 0 and start is not None:
                 pt = start
             elif prev is None:
-                pt = self._at(m.to_numpy(self.design_guess(hp)).ravel(), ay, hp)
+                pt = yield from self._at_steps(m.to_numpy(self.design_guess(hp)).ravel(), ay)
             else:
-                pt = self._step(prev, ay, hp)
+                pt = yield from self._step_steps(prev, ay)
             residual[i] = pt.residual
             if not pt.ok:
                 break
@@ -634,13 +722,13 @@ class VehicleGraph:
         if performance and converged[0] and ay_grid[0] == 0.0:
             curve.performance = self._performance(hp, points[0].dout)
             if windows is not None:
-                self.spp(hp, curve, windows)
+                yield from self._spp_steps(curve, windows)
         if grip and prev is not None:
             step = float(np.max(np.diff(ay_grid))) if n > 1 else GRIP_STEP_MPS2
-            curve.grip_limit_mps2 = self._grip_limit(hp, prev, step)
+            curve.grip_limit_mps2 = yield from self._grip_steps(prev, step)
         return curve
 
-    def _grip_limit(self, hp, pt: _Point, step: float) -> float:
+    def _grip_steps(self, pt: _Point, step: float):
         """The ay of the fold where the curve through the solved point ``pt`` turns back.
 
         Pseudo-arclength continuation: each step of length h along the unit tangent e of the
@@ -668,7 +756,7 @@ class VehicleGraph:
                 elif abs(e[-1]) > 0:
                     length = min(h, FOLD_AIM * gap / abs(e[-1]))  # most of the way there, along ay
             guess = w + length * e
-            new = self._solve(guess, e, p0 + length, hp, fold=True)
+            new = yield (guess, e, p0 + length, True)
             if new.ok and np.linalg.norm(np.append(new.z, new.ay) - guess) > FOLD_JUMP * length:
                 new.ok = False  # Newton jumped to another branch of solutions: too long a step
             if not new.ok:
@@ -679,12 +767,13 @@ class VehicleGraph:
                     near = new.ay
                 continue
             if sign * new.dw[-1] <= 0:  # ay turned back: the fold is between w and new
-                return self._fold(hp, e, sign, (p0, w, e), (p0 + length, np.append(new.z, new.ay), new.dw))
+                lo, hi = (p0, w, e), (p0 + length, np.append(new.z, new.ay), new.dw)
+                return (yield from self._fold_steps(e, sign, lo, hi))
             if abs(new.ay) > GRIP_MAX_MPS2:
                 return math.inf
             w, t = np.append(new.z, new.ay), new.dw  # h kept: a longer step failed before
 
-    def _fold(self, hp, e, sign, lo, hi) -> float:
+    def _fold_steps(self, e, sign, lo, hi):
         """The largest |ay| in the family e.w = p, bracketed by lo and hi ((p, w, dw/dp) each)."""
         (p_lo, w_lo, dw_lo), (p_hi, w_hi, dw_hi) = lo, hi
         d_lo, d_hi = sign * dw_lo[-1], sign * dw_hi[-1]
@@ -694,7 +783,7 @@ class VehicleGraph:
                 return float(w_hi[-1])
             mid = p_hi - d_hi * (p_hi - p_lo) / (d_hi - d_lo)
             p_n, w_n, dw_n = (p_lo, w_lo, dw_lo) if mid - p_lo < p_hi - mid else (p_hi, w_hi, dw_hi)
-            new = self._solve(w_n + dw_n * (mid - p_n), e, mid, hp, fold=True)
+            new = yield (w_n + dw_n * (mid - p_n), e, mid, True)
             if not new.ok:  # cannot happen in a regular family; the better end is an equilibrium
                 return float(best)
             best = new.ay if abs(new.ay) > abs(best) else best
@@ -717,8 +806,13 @@ class VehicleGraph:
     def performance(self, hp, z0) -> dict:
         """The on-centre gradients from the tangent at ay = 0 (IFT: exact derivatives) of the
         solution ``z0`` there."""
+        return self.run(self.performance_steps(hp, z0), hp)
+
+    def performance_steps(self, hp, z0):
+        """:meth:`performance` as a continuation (see :meth:`run`)."""
         hp = np.asarray(hp, dtype=float).ravel()
-        return self._performance(hp, self._at(np.asarray(z0, dtype=float).ravel(), 0.0, hp).dout)
+        pt = yield from self._at_steps(np.asarray(z0, dtype=float).ravel(), 0.0)
+        return self._performance(hp, pt.dout)
 
     def _performance(self, hp, dout) -> dict:
         rates = [m.to_float(v) for v in self.design_rates(hp)]
@@ -742,13 +836,15 @@ class VehicleGraph:
 
     # -- the thesis' SPPs of the rack-force curve ---------------------------------------------
 
-    def _solve_near(self, hp, curve, ay) -> _Point:
+    def _near_steps(self, curve, ay):
         """The solution at ay, continued from the curve's nearest converged point at or below it
         (continuing down from near the grip limit would start where dz/day diverges)."""
         i = np.nonzero(curve.converged & (curve.ay_mps2 <= ay))[0][-1]
-        return curve.points[i] if curve.ay_mps2[i] == ay else self._step(curve.points[i], ay, hp)
+        if curve.ay_mps2[i] == ay:
+            return curve.points[i]
+        return (yield from self._step_steps(curve.points[i], ay))
 
-    def spp(self, hp, curve: VehicleCurve, windows: dict) -> None:
+    def _spp_steps(self, curve: VehicleCurve, windows: dict):
         """Add the thesis' SPPs of the rack-force curve to ``curve.performance`` (in place).
 
         The same names and definitions as the axle's (:mod:`suspopt.model.performance`), with the
@@ -765,7 +861,10 @@ class VehicleGraph:
         last = curve.ay_mps2[np.nonzero(curve.converged)[0][-1]]
         for name, (a0, a1) in windows.items():
             keys = (f"{name}_N_per_deg", f"{name}_N_per_mps2")
-            ends = [self._solve_near(hp, curve, a) for a in (a0, a1)] if a1 <= last else None
+            ends = None
+            if a1 <= last:
+                ends = [(yield from self._near_steps(curve, a0))]
+                ends.append((yield from self._near_steps(curve, a1)))
             if ends is None or not (ends[0].ok and ends[1].ok):
                 why = (f"its window [{a0:g}, {a1:g}] m/s² reaches beyond the curve's last converged "
                        f"ay = {last:.6g} m/s²" if ends is None else
@@ -778,7 +877,7 @@ class VehicleGraph:
                                  float(front_slip_deg(hi)), (a0, a1))  # fmt: skip
             perf.update({f"{name}_{unit}": float(v) for unit, v in rates.items()})
         keys = ("max_rack_force_N", "slip_at_max_deg", "ay_at_max_mps2")
-        found = self._maximum(hp, curve, MAX_REFINE, REL_TOL_AY)
+        found = yield from self._maximum_steps(curve, MAX_REFINE, REL_TOL_AY)
         if isinstance(found, str):
             perf.update(dict.fromkeys(keys, None))
             failures.update(dict.fromkeys(keys, found))
@@ -788,7 +887,7 @@ class VehicleGraph:
         values = (float(out["rack_force_N"]), float(front_slip_deg(out)), float(ay))
         perf.update(zip(keys, values, strict=True))
 
-    def _maximum(self, hp, curve, max_refine, rel_tol):
+    def _maximum_steps(self, curve, max_refine, rel_tol):
         """(ay*, outputs at ay*, "stationary" | "end") of the largest rack force, or why not."""
         ok = curve.converged
         force = np.where(ok, curve.columns["rack_force_N"], -np.inf)
@@ -814,7 +913,7 @@ class VehicleGraph:
         mid = _hermite_stationary(lo, hi, force[i], force[max(j, k)], d_lo, d_hi)
         for _ in range(max_refine):  # Illinois regula falsi on dF/day = 0, from the cubic's guess
             mid = hi - d_hi * (hi - lo) / (d_hi - d_lo) if mid is None else mid
-            new = self._step(pt_lo, mid, hp)  # from below, as the curve
+            new = yield from self._step_steps(pt_lo, mid)  # from below, as the curve
             if not new.ok:
                 return f"the maximum of the rack force could not be located: no equilibrium at {mid:.6g} m/s²"
             d = new.dout[_RACK]
@@ -921,12 +1020,16 @@ def vehicle_grid(problem, hp) -> tuple:
     and None otherwise). Its grid ends just below that grip limit (the axle case's share of it), or
     where none is found (no equilibrium at ay = 0, or none lost below 5 g) runs to
     GRIP_SEARCH_MPS2."""
+    return graph_for(problem).run(_grid_steps(problem, hp), hp)
+
+
+def _grid_steps(problem, hp):
     from suspopt.loadcases.steady_turn import GRIP_SHARE
 
     case = problem.load_case
     if case.ay_max_mps2 is not None:
         return case.grid_mps2(), math.nan, None
-    first = graph_for(problem).solve(hp, [0.0], performance=False)
+    first = yield from graph_for(problem).solve_steps(hp, [0.0], performance=False)
     grip = first.grip_limit_mps2
     if not math.isfinite(grip):
         return np.linspace(0.0, GRIP_SEARCH_MPS2, 21), grip, first.points[0]
@@ -936,18 +1039,29 @@ def vehicle_grid(problem, hp) -> tuple:
 def vehicle_curve(problem, hp) -> VehicleCurve:
     """The whole car's curve over the problem's grid (:func:`vehicle_grid`) for front hardpoints
     ``hp`` [m]; with ``ay_max_mps2 = "grip"`` the point at ay = 0 is the grip search's."""
+    return graph_for(problem).run(vehicle_curve_steps(problem, hp), hp)
+
+
+def vehicle_curves(problem, hps, threads: int) -> list:
+    """:func:`vehicle_curve` of each row of ``hps`` [m], solved in lockstep on ``threads`` threads
+    (:meth:`VehicleGraph.run_batch`): the same curves, to the last bit."""
+    return graph_for(problem).run_batch([vehicle_curve_steps(problem, hp) for hp in hps], hps, threads)
+
+
+def vehicle_curve_steps(problem, hp):
+    """:func:`vehicle_curve` as a continuation (see :meth:`VehicleGraph.run`)."""
     graph = graph_for(problem)
     win = problem.performance
     windows = {"on_centre_rate": win.on_centre_window_mps2, "drop_rate": win.drop_window_mps2}
-    grid, grip, start = vehicle_grid(problem, hp)
+    grid, grip, start = yield from _grid_steps(problem, hp)
     if problem.load_case.ay_max_mps2 is not None:
-        return graph.solve(hp, grid, windows=windows)
+        return (yield from graph.solve_steps(hp, grid, windows=windows))
     if not math.isfinite(grip):  # the probe: the caller says so
-        probe = graph.solve(hp, grid, grip=False, performance=False, start=start)
+        probe = yield from graph.solve_steps(hp, grid, grip=False, performance=False, start=start)
         probe.grip_limit_mps2 = grip
         if probe.converged[0]:
-            probe.performance = graph.performance(hp, probe.states[0])
+            probe.performance = yield from graph.performance_steps(hp, probe.states[0])
         return probe
-    curve = graph.solve(hp, grid, grip=False, windows=windows, start=start)
+    curve = yield from graph.solve_steps(hp, grid, grip=False, windows=windows, start=start)
     curve.grip_limit_mps2 = grip
     return curve

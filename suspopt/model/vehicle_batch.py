@@ -2,17 +2,16 @@
 
 The design factors are the axle engine's own functions of the front corner (compiled the same
 way, so a whole-car sweep's factors equal an axle sweep's of the same corner to the last bit).
-The whole car is solved one configuration after the other: :meth:`VehicleGraph.solve
-<suspopt.model.vehicle.VehicleGraph.solve>` continues along ay with Python control flow, it is
-no mapped graph. The configurations run on threads that share the graph, each calling its
-compiled functions through a buffer of its own; CasADi's buffered call releases the GIL, so the
-threads solve in parallel and only their Python between solves takes turns.
+The whole car's curve continues along ay with Python control flow (:meth:`VehicleGraph.solve
+<suspopt.model.vehicle.VehicleGraph.solve>`), so it is no mapped graph; but the configurations
+are solved in lockstep (:func:`~suspopt.model.vehicle.vehicle_curves`): each round, the solve
+that every configuration's continuation asks for next is one column of a single call of the
+compiled function mapped over them on CasADi's threads, outside the GIL.
 """
 
 from __future__ import annotations
 
 import logging
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -112,9 +111,8 @@ def evaluate_vehicle_batch(factors: FrontFactors, problem, hp: np.ndarray, conve
             errors[i] = fault
         else:
             todo.append(i)
-    vehicle.graph_for(problem)  # built (and compiled) before the threads share it
-    with ThreadPoolExecutor(max(1, min(threads or default_threads(), len(todo)))) as pool:
-        outcomes = list(pool.map(lambda i: vehicle_outcome(problem, hp[i]), todo))
+    solved = vehicle.vehicle_curves(problem, hp[todo], max(1, min(threads or default_threads(), len(todo))))
+    outcomes = [vehicle_outcome(problem, hp[i], c) for i, c in zip(todo, solved, strict=True)]
     for i, out in zip(todo, outcomes, strict=True):
         if len(out.curve) != k:  # only the grip probe's curve has another length: no grid reached
             errors[i] = out.error or f"no grip limit found below {vehicle.GRIP_MAX_MPS2:g} m/s²"
