@@ -23,6 +23,7 @@ dot, cross = ca.dot, ca.cross
 vertcat, horzcat, vec = ca.vertcat, ca.horzcat, ca.vec
 jacobian, solve, substitute = ca.jacobian, ca.solve, ca.substitute
 mmax, norm_inf = ca.mmax, ca.norm_inf
+cse = ca.cse  # merge equal subexpressions: fewer operations, the same values to the last bit
 
 
 def sym(name: str, n: int = 1):
@@ -73,6 +74,45 @@ class Layout:
     def unpack(self, column) -> dict:
         """A stacked column (symbolic or a 1-D array) as a dict name -> entry."""
         return {n: column[i] for n, i in self._index.items()}
+
+
+def pivot_rows(a) -> tuple:
+    """The row order that Gaussian elimination with partial pivoting takes on the numeric square
+    matrix ``a``: the rows of the pivots, in turn (for :func:`lu_solve`)."""
+    a = np.array(a, dtype=float)
+    order = list(range(len(a)))
+    for k in range(len(a)):
+        i = k + int(np.argmax(np.abs(a[k:, k])))
+        a[[k, i]], order[k], order[i] = a[[i, k]], order[i], order[k]
+        if a[k, k] != 0.0:
+            a[k + 1 :, k:] -= np.outer(a[k + 1 :, k] / a[k, k], a[k, k:])
+    return tuple(order)
+
+
+def lu_solve(a, b, rows):
+    """a^-1 b for a small square SX matrix ``a``: Gaussian elimination on the rows of ``a`` taken in
+    the order ``rows`` (a numeric pivot order, :func:`pivot_rows` at a nearby value of ``a``), its
+    structural zeros skipped. CasADi's symbolic solve of such a matrix is a QR, whose expression (and
+    its derivatives) is several times longer; with pivots chosen where ``a`` is well conditioned
+    the elimination is as accurate."""
+    n = a.shape[0]
+    u = [[a[r, j] for j in range(n)] for r in rows]
+    x = [[b[r, j] for j in range(b.shape[1])] for r in rows]
+    for k in range(n):
+        for i in range(k + 1, n):
+            if u[i][k].is_zero():
+                continue
+            f = u[i][k] / u[k][k]
+            for j in range(k + 1, n):
+                if not u[k][j].is_zero():
+                    u[i][j] = u[i][j] - f * u[k][j]
+            x[i] = [xi - f * xk for xi, xk in zip(x[i], x[k], strict=True)]
+    for i in reversed(range(n)):
+        for j in range(i + 1, n):
+            if not u[i][j].is_zero():
+                x[i] = [xi - u[i][j] * xj for xi, xj in zip(x[i], x[j], strict=True)]
+        x[i] = [xi / u[i][i] for xi in x[i]]
+    return ca.vertcat(*[ca.horzcat(*row) for row in x])
 
 
 def to_numpy(x) -> np.ndarray:

@@ -189,13 +189,21 @@ def vehicle_outcome(problem, hp, curve=None) -> VehicleOutcome:
     """The whole car's curve and performance for front hardpoints ``hp`` [m]
     (:mod:`suspopt.model.vehicle`), from its :func:`~suspopt.model.vehicle.vehicle_curve` if
     solved already (``curve``)."""
-    from suspopt.model.vehicle import VEHICLE_PERFORMANCE, vehicle_curve
+    from suspopt.model.vehicle import vehicle_curve
 
     curve = vehicle_curve(problem, hp) if curve is None else curve
     table = pd.DataFrame(np.column_stack([curve.ay_mps2, *curve.columns.values()]),
                          columns=["ay_mps2", *curve.columns])  # fmt: skip
     table["converged"] = curve.converged
     _driver_columns(problem, table)
+    return VehicleOutcome(table, *vehicle_summary(curve), notes=_spp_notes(curve))
+
+
+def vehicle_summary(curve) -> tuple:
+    """(performance, converged, error, centring) of a whole car's solved curve, as
+    :class:`VehicleOutcome` holds them: the performance None where the curve failed."""
+    from suspopt.model.vehicle import VEHICLE_PERFORMANCE
+
     converged = bool(curve.converged.all()) and bool(curve.performance)
     perf = {**curve.performance, "grip_limit_mps2": curve.grip_limit_mps2}
     if not curve.converged.any():
@@ -205,13 +213,11 @@ def vehicle_outcome(problem, hp, curve=None) -> VehicleOutcome:
         error = f"no equilibrium of the whole car at ay = {bad:.6g} m/s² (beyond its grip limit?)"
     else:
         error = ""
-    return VehicleOutcome(
-        curve=table,
-        performance={k: finite_or_none(perf.get(k)) if converged else None for k in VEHICLE_PERFORMANCE},
-        converged=converged,
-        error=error,
-        centring=None if not converged else bool((table["rack_force_N"].iloc[1:] > 0).all()),
-        notes=_spp_notes(curve),
+    return (
+        {k: finite_or_none(perf.get(k)) if converged else None for k in VEHICLE_PERFORMANCE},
+        converged,
+        error,
+        None if not converged else bool((curve.columns["rack_force_N"][1:] > 0).all()),
     )
 
 

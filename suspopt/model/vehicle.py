@@ -105,6 +105,7 @@ class _Axle:
     design_contact: object  # the left contact point at design, ground z up [m]
     bar_N_per_m: object  # the bar's rate at the wheels k_w [N/m]
     compliant: CompliantCorner | None = None  # the corner in its bushings; None: rigid
+    pivots: tuple = tuple(range(POSE_SIZE))  # the row order of its closure's eliminations (lu_solve)
 
     @property
     def state_size(self) -> int:
@@ -171,7 +172,7 @@ class VehicleGraph:
 
     def __init__(self, front_suspension, front_tyre, car, front_setup, rear, steering,
                  front_static_camber_deg=0.0, front_static_toe_deg=0.0, compiled: bool = False,
-                 front_bushings=(), rate_factors: bool = False):  # fmt: skip
+                 front_bushings=(), rate_factors: bool = False, front_design_hp=None):  # fmt: skip
         from suspopt.corners.hardpoints import flat_m
 
         self.compiled = compiled
@@ -194,6 +195,12 @@ class VehicleGraph:
         rear_hp = m.DM(flat_m(rear.points_mm))
         back = rear_kind.build(rear_hp, rear.loaded_radius_mm * 1e-3, math.radians(rear.static_camber_deg),
                                math.radians(rear.static_toe_deg), outboard=-1.0)  # fmt: skip
+        # each corner's 7x7 eliminations pivot as at its design pose: the rear's points are numbers,
+        # the front's are the symbols hp, so its order is that at ``front_design_hp`` (natural without)
+        pivots = {"rear": closure_pivots(back)}
+        pivots["front"] = tuple(range(POSE_SIZE)) if front_design_hp is None else front_pivots(
+            front_suspension, front_design_hp, car, front_static_camber_deg, front_static_toe_deg
+        )
         self.axles = {}
         for name, c, tyre, setup, rack, bushings in (
             ("front", front, front_tyre, front_setup, True, front_bushings),
@@ -206,7 +213,7 @@ class VehicleGraph:
             self.axles[name] = _Axle(c, rack, tyre, setup.spring_rate_N_per_mm * 1e3,
                                      None if free is None else free * 1e-3, contact, bar,
                                      CompliantCorner(c, bushings, factors if rack else None)
-                                     if bushings else None)  # fmt: skip
+                                     if bushings else None, pivots[name])  # fmt: skip
         # where each wheel's state starts in z, and the number of unknowns
         sizes = [self._corner_of(w).state_size for w in WHEELS]
         self._starts = [len(BODY) + sum(sizes[:i]) for i in range(4)]
@@ -270,7 +277,7 @@ class VehicleGraph:
         # virtual work on L at fixed rack travel, in the corner's frame (a moment mirrors with -1)
         xs, ls = m.sym("xs", POSE_SIZE), m.sym("ls")
         cl = c.residual(xs, ls, rack) if cc is None else cc.residual(xs, deflection, ls, rack)
-        x_l = -m.solve(m.jacobian(cl, xs), m.jacobian(cl, ls))
+        x_l = -m.lu_solve(m.jacobian(cl, xs), m.jacobian(cl, ls), ax.pivots)
         x_l = m.substitute(x_l, m.vertcat(xs, ls), m.vertcat(x, length))
         omega = angular_velocity(pose_quaternion(x), pose_quaternion(x_l))
         v_l = pose_origin(x_l) + m.cross(omega, contact_c - pose_origin(x))
@@ -501,7 +508,7 @@ class VehicleGraph:
             flip = _mirror if right else (lambda v: v)
             xs, ls, ss = m.sym("xs", POSE_SIZE), m.sym("ls"), m.sym("ss")
             cl = c.residual(xs, ls, ss)
-            x_s = -m.solve(m.jacobian(cl, xs), m.jacobian(cl, ss))
+            x_s = -m.lu_solve(m.jacobian(cl, xs), m.jacobian(cl, ss), self.axles["front"].pivots)
             x_s = m.substitute(x_s, m.vertcat(xs, ls, ss), m.vertcat(x, q["length"], q["rack"]))
             omega = angular_velocity(pose_quaternion(x), pose_quaternion(x_s))
             contact_c = flip(q["contact"])
@@ -517,7 +524,7 @@ class VehicleGraph:
         cc = self.axles["front"].compliant
         xs, ss = m.sym("xs", POSE_SIZE), m.sym("ss")
         cl = cc.residual(xs, q["deflection"], q["length"], ss)
-        x_s = -m.solve(m.jacobian(cl, xs), m.jacobian(cl, ss))
+        x_s = -m.lu_solve(m.jacobian(cl, xs), m.jacobian(cl, ss), self.axles["front"].pivots)
         x_s = m.substitute(x_s, m.vertcat(xs, ss), m.vertcat(q["x"], q["rack"]))
         return q["bar_force"] * material_velocity(q["x"], x_s, q["contact_c"])[2]
 
@@ -536,13 +543,14 @@ class VehicleGraph:
         limit, where ay is a maximum in p (day/dp = 0) and the Jacobian in z alone is singular.
         Compiled to C when the graph is (``compiled``)."""
         z, ay, res, out = self._outputs()
+        res, out = m.cse([res, out])  # equal subexpressions merged: fewer operations
         w = m.vertcat(z, ay)
         e, p = m.sym("e", self.n_unknowns + 1), m.sym("p")
         g = m.vertcat(res, m.dot(e, w) - p)
-        g_fn = m.Function("vehicle_arc_g", [w, m.vertcat(e, p, self.hp)], [g])
+        g_fn = m.Function("vehicle_arc_g", [w, m.vertcat(e, p, self.hp)], [g], {"cse": True})
         rates = m.vertcat(*[out[OUT.index(k)] for k in RATES])
-        at = m.Function("vehicle_arc_at", [w, e, p, self.hp],
-                        [out, m.norm_inf(res), m.jacobian(g, w), m.jacobian(rates, w)])  # fmt: skip
+        at_outputs = [out, m.norm_inf(res), m.jacobian(g, w), m.jacobian(rates, w)]
+        at = m.Function("vehicle_arc_at", [w, e, p, self.hp], at_outputs, {"cse": True})
         nw = self._w
         x = m.msym("x", 2 * nw + 1 + self.n_hp)
         w0, ex, px, hpx = x[:nw], x[nw : 2 * nw], x[2 * nw], x[2 * nw + 1 :]
@@ -997,18 +1005,46 @@ VEHICLE_PERFORMANCE = (
 )  # fmt: skip
 GRIP_SEARCH_MPS2 = 20.0  # the first curve of an "ay_max = grip" problem runs to 2 g or the limit
 _GRAPHS: dict = {}
+_PIVOTS: dict = {}  # (front corner, its hardpoints, ...) -> front_pivots
+
+
+def closure_pivots(corner) -> tuple:
+    """The pivot order (:func:`~suspopt.core.maths.pivot_rows`) of a corner's closure Jacobian in
+    its pose at its design pose, rack at centre; the corner's points numbers."""
+    xs, ls = m.sym("xs", POSE_SIZE), m.sym("ls")
+    jac = m.Function("closure_jacobian", [xs, ls], [m.jacobian(corner.residual(xs, ls, 0), xs)])
+    return m.pivot_rows(m.to_numpy(jac(corner.design_pose(), corner.design_coordinate)))
+
+
+def front_pivots(suspension, hp, car, static_camber_deg, static_toe_deg) -> tuple:
+    """:func:`closure_pivots` of the front corner of type ``suspension`` at hardpoints ``hp`` [m]."""
+    kind = corners.get(suspension).corner
+    points = m.DM(np.asarray(hp, dtype=float)[: kind.n_coordinates])
+    corner = kind.build(points, car.loaded_radius_mm * 1e-3, math.radians(static_camber_deg),
+                        math.radians(static_toe_deg), outboard=-1.0)  # fmt: skip
+    return closure_pivots(corner)
 
 
 def graph_for(problem) -> VehicleGraph:
     """The (cached) whole-car graph of a ``[load_case] type = "vehicle"`` problem, its numeric
     driver compiled (built on first use, then loaded from the cache directory)."""
-    key = problem.model_key()
+    from suspopt.corners.hardpoints import flat_m
+
+    front_hp = flat_m(problem.hardpoints_mm)
+    # the front's pivot order is of the problem's hardpoints: problems of one model share a graph
+    # only where it is the same, so a problem's results never depend on which one built the graph
+    at = (problem.suspension, front_hp.tobytes(), problem.vehicle, problem.static_camber_deg,
+          problem.static_toe_deg)  # fmt: skip
+    if at not in _PIVOTS:
+        _PIVOTS[at] = front_pivots(problem.suspension, front_hp, problem.vehicle, problem.static_camber_deg,
+                                   problem.static_toe_deg)  # fmt: skip
+    key = (problem.model_key(), _PIVOTS[at])
     if key not in _GRAPHS:
         case = problem.load_case
         _GRAPHS[key] = VehicleGraph(
             problem.suspension, problem.tyre, problem.vehicle, case.front, case.rear, case.steering,
             problem.static_camber_deg, problem.static_toe_deg, compiled=True, front_bushings=problem.bushings,
-            rate_factors=bool(problem.rate_names()),
+            rate_factors=bool(problem.rate_names()), front_design_hp=front_hp,
         )  # fmt: skip
         _GRAPHS[key]._arc, _GRAPHS[key].design_rates  # built here, so that threads may share the graph
     return _GRAPHS[key]

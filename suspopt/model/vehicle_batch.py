@@ -94,7 +94,8 @@ def evaluate_vehicle_batch(factors: FrontFactors, problem, hp: np.ndarray, conve
 
     A corner that is no mechanism is not solved (its fault is its error). A point whose own solve
     failed is NaN; ``point_ok`` also flags every point of a failed configuration."""
-    from suspopt.model.evaluate import vehicle_outcome
+    from suspopt.model.evaluate import vehicle_outcome, vehicle_summary
+    from suspopt.model.weave import chain_for
 
     names, columns = vehicle_performance_names(), curve_names(problem)
     n, k = len(hp), problem.load_case.ay_points
@@ -112,21 +113,21 @@ def evaluate_vehicle_batch(factors: FrontFactors, problem, hp: np.ndarray, conve
         else:
             todo.append(i)
     solved = vehicle.vehicle_curves(problem, hp[todo], max(1, min(threads or default_threads(), len(todo))))
-    outcomes = [vehicle_outcome(problem, hp[i], c) for i, c in zip(todo, solved, strict=True)]
-    for i, out in zip(todo, outcomes, strict=True):
-        if len(out.curve) != k:  # only the grip probe's curve has another length: no grid reached
-            errors[i] = out.error or f"no grip limit found below {vehicle.GRIP_MAX_MPS2:g} m/s²"
+    driver = chain_for(problem) is not None  # the driver's columns: the curve's table adds them
+    for i, one in zip(todo, solved, strict=True):
+        if len(one.ay_mps2) != k:  # only the grip probe's curve has another length: no grid reached
+            error = vehicle_summary(one)[2]
+            errors[i] = error or f"no grip limit found below {vehicle.GRIP_MAX_MPS2:g} m/s²"
             continue
-        converged[i], errors[i], centring[i] = out.converged, out.error, out.centring
-        # one read (a column at a time cost 2 ms): ay_mps2, the outputs, (the driver's,) converged
-        curve = out.curve
-        if curve.columns[-1] != "converged":  # the driver's columns came after it
-            curve = curve[[*columns, "converged"]]
-        block = curve.to_numpy(float)
-        solved = block[:, -1] == 1.0  # a point whose own solve failed is NaN
+        performance, converged[i], errors[i], centring[i] = vehicle_summary(one)
+        if driver:  # ay_mps2, the outputs, the driver's, in one read (a column at a time cost 2 ms)
+            block = vehicle_outcome(problem, hp[i], one).curve[list(columns)].to_numpy(float)
+        else:
+            block = np.column_stack([one.ay_mps2, *one.columns.values()])
+        ok = one.converged  # a point whose own solve failed is NaN
         curves[i, :, 0] = block[:, 0]
-        curves[i, :, 1:] = np.where(solved[:, None], block[:, 1:-1], np.nan)
-        point_ok[i] = solved & out.converged
-        if out.converged:
-            perf[i] = [np.nan if out.performance.get(p) is None else out.performance[p] for p in names]
+        curves[i, :, 1:] = np.where(ok[:, None], block[:, 1:], np.nan)
+        point_ok[i] = ok & converged[i]
+        if converged[i]:
+            perf[i] = [np.nan if performance.get(p) is None else performance[p] for p in names]
     return VehicleBatch(values, perf, curves, point_ok, converged, errors, centring)
