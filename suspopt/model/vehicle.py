@@ -55,7 +55,7 @@ GRIP_MAX_MPS2 = 50.0  # the search for the fold above the grid stops here (5 g)
 GRIP_STEP_MPS2 = 2.0  # the first continuation step toward the fold from a single point [m/s²]
 FOLD_TOL = 1e-9  # the fold's regula falsi stops when its parameter moves less (ay then moves ~1e-18)
 FOLD_MAX_ITER = 60
-FOLD_NEWTON_ITER = 8  # Newton's iterations in the fold search: a step from its predictor needs fewer
+FOLD_NEWTON_ITER = 5  # Newton's iterations in the fold search: a step from its predictor needs fewer
 # beyond the fold Newton ends near it (the least residual in that family), at an ay that the next
 # steps aim FOLD_AIM of the way to, until they are within FOLD_NEAR_MPS2 of it
 FOLD_AIM = 0.9
@@ -82,6 +82,7 @@ OUT = m.Layout(*OUTPUTS)
 # the outputs whose rates the driver reads: the on-centre performance, the rack force's maximum
 RATES = m.Layout("sw_angle_deg", "mean_front_steer_deg", "roll_deg", "rack_force_N")
 _RACK = RATES.index("rack_force_N")
+_FORCE = OUT.index("rack_force_N")
 
 
 def _mirror(v):
@@ -676,9 +677,12 @@ class VehicleGraph:
         """Newton at ay from z0; the point's tangent is along ay (dz/day, 1)."""
         return (yield (np.append(z0, ay), self._e_ay, ay, False))
 
-    def _step_steps(self, prev: _Point, ay):
-        """Solve at ay from the point prev (solved along ay): tangent predictor first, then plain."""
-        new = yield from self._at_steps(prev.z + prev.dw[:-1] * (ay - prev.ay), ay)
+    def _step_steps(self, prev: _Point, ay, before: _Point | None = None):
+        """Solve at ay from the point prev (solved along ay): from the cubic through prev and the
+        point ``before`` (another solved along ay, before it or beyond ay) with their tangents,
+        where given, else from prev's tangent; failing that, from prev itself."""
+        guess = prev.z + prev.dw[:-1] * (ay - prev.ay) if before is None else _hermite(before, prev, ay)
+        new = yield from self._at_steps(guess, ay)
         if new.ok:
             return new
         return (yield from self._at_steps(prev.z, ay))
@@ -712,19 +716,19 @@ class VehicleGraph:
         table = np.full((n, len(OUT)), np.nan)
         converged, residual = np.zeros(n, bool), np.full(n, np.nan)
         states, points = [None] * n, [None] * n
-        prev = None
+        prev = before = None
         for i, ay in enumerate(ay_grid):
             if i == 0 and start is not None:
                 pt = start
             elif prev is None:
                 pt = yield from self._at_steps(m.to_numpy(self.design_guess(hp)).ravel(), ay)
             else:
-                pt = yield from self._step_steps(prev, ay)
+                pt = yield from self._step_steps(prev, ay, before)
             residual[i] = pt.residual
             if not pt.ok:
                 break
             table[i], converged[i], states[i], points[i] = pt.out, True, pt.z, pt
-            prev = pt
+            prev, before = pt, prev
         curve = VehicleCurve(ay_grid, {k: table[:, j] for j, k in enumerate(OUT)}, converged, residual,
                              states=states, points=points)  # fmt: skip
         if performance and converged[0] and ay_grid[0] == 0.0:
@@ -753,6 +757,7 @@ class VehicleGraph:
         w, t = np.append(pt.z, pt.ay), sign * pt.dw
         h = abs(step) * float(np.linalg.norm(t))
         near = None  # the ay where a failed step's Newton ended, beyond w: the fold is about there
+        back = None  # the accepted point before w, and its tangent
         while True:
             e = t / np.linalg.norm(t)  # the family's tangent at w is e itself
             p0 = float(e @ w)
@@ -764,6 +769,9 @@ class VehicleGraph:
                 elif abs(e[-1]) > 0:
                     length = min(h, FOLD_AIM * gap / abs(e[-1]))  # most of the way there, along ay
             guess = w + length * e
+            if back is not None and float(e @ back[1]) > 0:  # the cubic through it and w, in e.w
+                wb, eb = back[0], float(e @ back[1])
+                guess = _cubic(float(e @ wb), wb, back[1] / eb, p0, w, e, p0 + length)
             new = yield (guess, e, p0 + length, True)
             if new.ok and np.linalg.norm(np.append(new.z, new.ay) - guess) > FOLD_JUMP * length:
                 new.ok = False  # Newton jumped to another branch of solutions: too long a step
@@ -779,19 +787,21 @@ class VehicleGraph:
                 return (yield from self._fold_steps(e, sign, lo, hi))
             if abs(new.ay) > GRIP_MAX_MPS2:
                 return math.inf
-            w, t = np.append(new.z, new.ay), new.dw  # h kept: a longer step failed before
+            back, w, t = (w, t), np.append(new.z, new.ay), new.dw  # h kept: a longer step failed before
 
     def _fold_steps(self, e, sign, lo, hi):
         """The largest |ay| in the family e.w = p, bracketed by lo and hi ((p, w, dw/dp) each)."""
         (p_lo, w_lo, dw_lo), (p_hi, w_hi, dw_hi) = lo, hi
         d_lo, d_hi = sign * dw_lo[-1], sign * dw_hi[-1]
         side, prev, best = 0, math.nan, w_hi[-1] if abs(w_hi[-1]) > abs(w_lo[-1]) else w_lo[-1]
+        # the first trial at the maximum of the cubic in p through both ends' ay and day/dp
+        mid = _hermite_stationary(p_lo, p_hi, sign * w_lo[-1], sign * w_hi[-1], d_lo, d_hi)
         for _ in range(FOLD_MAX_ITER):
             if d_hi == 0.0:
                 return float(w_hi[-1])
-            mid = p_hi - d_hi * (p_hi - p_lo) / (d_hi - d_lo)
-            p_n, w_n, dw_n = (p_lo, w_lo, dw_lo) if mid - p_lo < p_hi - mid else (p_hi, w_hi, dw_hi)
-            new = yield (w_n + dw_n * (mid - p_n), e, mid, True)
+            mid = p_hi - d_hi * (p_hi - p_lo) / (d_hi - d_lo) if mid is None else mid
+            # from the cubic in p through the bracket's ends and their tangents
+            new = yield (_cubic(p_lo, w_lo, dw_lo, p_hi, w_hi, dw_hi, mid), e, mid, True)
             if not new.ok:  # cannot happen in a regular family; the better end is an equilibrium
                 return float(best)
             best = new.ay if abs(new.ay) > abs(best) else best
@@ -808,7 +818,7 @@ class VehicleGraph:
                 p_hi, w_hi, dw_hi, d_hi = mid, w_new, new.dw, d
                 d_lo = d_lo / 2 if side == 1 else d_lo
                 side = 1
-            prev = mid
+            prev, mid = mid, None
         return float(best)
 
     def performance(self, hp, z0) -> dict:
@@ -850,7 +860,10 @@ class VehicleGraph:
         i = np.nonzero(curve.converged & (curve.ay_mps2 <= ay))[0][-1]
         if curve.ay_mps2[i] == ay:
             return curve.points[i]
-        return (yield from self._step_steps(curve.points[i], ay))
+        # the guess between it and the next point, but for the last (where dz/day diverges)
+        last = np.nonzero(curve.converged)[0][-1]
+        above = curve.points[i + 1] if i + 1 < last else None
+        return (yield from self._step_steps(curve.points[i], ay, above))
 
     def _spp_steps(self, curve: VehicleCurve, windows: dict):
         """Add the thesis' SPPs of the rack-force curve to ``curve.performance`` (in place).
@@ -912,28 +925,35 @@ class VehicleGraph:
             return "the rack force falls from straight ahead: no maximum above ay = 0"
         d_j = curve.points[j].dout[_RACK]
         i, (d_lo, d_hi) = min(j, k), ((d_j, slope) if j < k else (slope, d_j))
-        lo, hi, pt_lo = ay[i], ay[max(j, k)], curve.points[i]
+        lo, hi, pt_lo, pt_hi = ay[i], ay[max(j, k)], curve.points[i], curve.points[max(j, k)]
         if not (d_lo > 0 > d_hi):
             return (f"the maximum of the rack force could not be located: dF/day does not change sign "
                     f"in [{lo:.6g}, {hi:.6g}] m/s²")  # fmt: skip
-        side, prev = 0, math.inf
-        force = curve.columns["rack_force_N"]
-        mid = _hermite_stationary(lo, hi, force[i], force[max(j, k)], d_lo, d_hi)
-        for _ in range(max_refine):  # Illinois regula falsi on dF/day = 0, from the cubic's guess
+        side, prev, moved = 0, math.inf, math.inf  # moved: the last trial's move
+        f_lo, f_hi = pt_lo.out[_FORCE], pt_hi.out[_FORCE]
+        guide = pt_hi if max(j, k) < last else None  # the curve's last point: dz/day diverges there
+        slopes = (d_lo, d_hi)  # the true ones: Illinois halves d_lo and d_hi
+        for _ in range(max_refine):
+            # the maximum of the cubic through the bracket's forces and slopes while far from it
+            # (near it the cubic's maximum moves with round-off); else, and where the cubic has
+            # none in the bracket, Illinois regula falsi on dF/day = 0
+            mid = _hermite_stationary(lo, hi, f_lo, f_hi, *slopes) if moved > 1e-6 * hi else None
             mid = hi - d_hi * (hi - lo) / (d_hi - d_lo) if mid is None else mid
-            new = yield from self._step_steps(pt_lo, mid)  # from below, as the curve
+            new = yield from self._step_steps(pt_lo, mid, guide)  # between the bracket's ends
             if not new.ok:
                 return f"the maximum of the rack force could not be located: no equilibrium at {mid:.6g} m/s²"
             d = new.dout[_RACK]
             if d == 0.0 or abs(mid - prev) <= rel_tol * mid:
                 return mid, new.out, "stationary"
             if d > 0:
-                lo, pt_lo, d_lo, d_hi = mid, new, d, d_hi / 2 if side == -1 else d_hi
+                lo, pt_lo, f_lo, slopes = mid, new, new.out[_FORCE], (d, slopes[1])
+                d_lo, d_hi = d, d_hi / 2 if side == -1 else d_hi
                 side = -1
             else:
-                hi, d_hi, d_lo = mid, d, d_lo / 2 if side == 1 else d_lo
+                hi, guide, f_hi, slopes = mid, new, new.out[_FORCE], (slopes[0], d)
+                d_hi, d_lo = d, d_lo / 2 if side == 1 else d_lo
                 side = 1
-            prev, mid = mid, None
+            moved, prev = abs(mid - prev), mid
         return f"the maximum of the rack force could not be located in {max_refine} steps"
 
     def _axle_roll_stiffness(self, name):
@@ -968,6 +988,21 @@ class VehicleGraph:
     def front_roll_stiffness_share(self, hp) -> float:
         kf = self.axle_roll_stiffness_Nm_per_rad(hp, "front")
         return kf / (kf + self.axle_roll_stiffness_Nm_per_rad(hp, "rear"))
+
+
+def _cubic(s0, y0, d0, s1, y1, d1, s):
+    """At s, the cubic Hermite curve through y0 at s0 and y1 at s1 with slopes d0 and d1 there:
+    between them it interpolates, beyond it extrapolates, to fourth order in s1 - s0."""
+    h = s1 - s0
+    t = (s - s0) / h
+    h00, h10, h01, h11 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2
+    return h00 * y0 + h10 * h * d0 + h01 * y1 + h11 * h * d1
+
+
+def _hermite(a: _Point, b: _Point, ay: float) -> np.ndarray:
+    """The unknowns at ay on the cubic in ay through the points a and b (solved along ay) with
+    their tangents dz/day (:func:`_cubic`)."""
+    return _cubic(a.ay, a.z, a.dw[:-1], b.ay, b.z, b.dw[:-1], ay)
 
 
 def _hermite_stationary(lo, hi, f_lo, f_hi, d_lo, d_hi):
