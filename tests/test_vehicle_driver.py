@@ -71,3 +71,41 @@ def test_each_curve_point_is_reached_from_another_start():
         pt = graph._at(z0 if i == 0 else curve.points[i - 1].z, ay, hp)
         assert pt.ok and np.allclose(pt.z, curve.states[i], rtol=0, atol=1e-9)
     assert math.isfinite(curve.grip_limit_mps2)
+
+
+def test_the_pivoted_solve_pivots_at_every_value():
+    # zeros and a tiny entry where a fixed order would pivot; then a permuted identity
+    rng = np.random.default_rng(5)
+    sa, sb = m.sym("a", 36), m.sym("b", 12)
+    solve = m.Function("pivoted", [sa, sb], [m.pivoted_solve(m.reshape(sa, 6, 6), m.reshape(sb, 6, 2))])
+    for a in (rng.normal(size=(6, 6)), np.eye(6)[[3, 0, 5, 1, 4, 2]]):
+        a[0, 0], a[1, 1] = 0.0, 1e-14
+        b = rng.normal(size=(6, 2))
+        x = m.to_numpy(solve(a.ravel(order="F"), b.ravel(order="F")))
+        assert np.allclose(a @ x, b, rtol=0, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_the_block_newton_solves_as_fast_newton():
+    # the driver's Newton by blocks against CasADi's fast_newton (its QR) from the same guesses:
+    # a curve point from a poor guess, and a fold-search step in a family along the curve
+    from suspopt.model.vehicle import VehicleGraph
+
+    problem = suspopt.load_problem("problems/thesis_vehicle.toml")
+    case = problem.load_case
+    graph = VehicleGraph(problem.suspension, problem.tyre, problem.vehicle, case.front, case.rear,
+                         case.steering, problem.static_camber_deg, problem.static_toe_deg,
+                         front_design_hp=problem.design_vector())  # fmt: skip
+    assert graph._block is not None
+    hp = problem.design_vector()
+    start = graph._at(m.to_numpy(graph.design_guess(hp)).ravel(), 0.0, hp)
+    near = graph._at(start.z, 6.0, hp)
+    e = near.dw / np.linalg.norm(near.dw)
+    w = np.append(near.z, near.ay)
+    asks = [(np.append(start.z, 6.0), graph._e_ay, 6.0, False), (w + 0.3 * e, e, float(e @ w) + 0.3, True)]
+    block = graph._solve_columns(asks, np.tile(hp, (2, 1)))
+    qr = graph._points(np.array(graph._arc_columns(asks, np.tile(hp, (2, 1)), 1)))
+    for a, b in zip(block, qr, strict=True):
+        assert a.ok and b.ok
+        assert np.allclose(a.z, b.z, rtol=0, atol=1e-10) and abs(a.ay - b.ay) < 1e-10
+        assert np.allclose(a.dw, b.dw, rtol=1e-8, atol=1e-10) and np.allclose(a.dout, b.dout, rtol=1e-8, atol=1e-9)

@@ -20,9 +20,9 @@ asin, atan, atan2 = ca.asin, ca.atan, ca.atan2
 sqrt, exp, fabs, sign = ca.sqrt, ca.exp, ca.fabs, ca.sign
 fmax, fmin, if_else = ca.fmax, ca.fmin, ca.if_else
 dot, cross = ca.dot, ca.cross
-vertcat, horzcat, vec, reshape = ca.vertcat, ca.horzcat, ca.vec, ca.reshape
+vertcat, horzcat, vec, reshape, vertsplit = ca.vertcat, ca.horzcat, ca.vec, ca.reshape, ca.vertsplit
 jacobian, solve, substitute = ca.jacobian, ca.solve, ca.substitute
-mmax, norm_inf = ca.mmax, ca.norm_inf
+mmax, mmin, norm_inf, densify = ca.mmax, ca.mmin, ca.norm_inf, ca.densify
 cse = ca.cse  # merge equal subexpressions: fewer operations, the same values to the last bit
 
 
@@ -89,12 +89,12 @@ def pivot_rows(a) -> tuple:
     return tuple(order)
 
 
-def lu_solve(a, b, rows):
+def lu_solve(a, b, rows, pivots: bool = False):
     """a^-1 b for a small square SX matrix ``a``: Gaussian elimination on the rows of ``a`` taken in
     the order ``rows`` (a numeric pivot order, :func:`pivot_rows` at a nearby value of ``a``), its
     structural zeros skipped. CasADi's symbolic solve of such a matrix is a QR, whose expression (and
     its derivatives) is several times longer; with pivots chosen where ``a`` is well conditioned
-    the elimination is as accurate."""
+    the elimination is as accurate. With ``pivots`` also the column of the pivots (U's diagonal)."""
     n = a.shape[0]
     u = [[a[r, j] for j in range(n)] for r in rows]
     x = [[b[r, j] for j in range(b.shape[1])] for r in rows]
@@ -112,7 +112,33 @@ def lu_solve(a, b, rows):
             if not u[i][j].is_zero():
                 x[i] = [xi - u[i][j] * xj for xi, xj in zip(x[i], x[j], strict=True)]
         x[i] = [xi / u[i][i] for xi in x[i]]
-    return ca.vertcat(*[ca.horzcat(*row) for row in x])
+    solution = ca.vertcat(*[ca.horzcat(*row) for row in x])
+    return (solution, ca.vertcat(*[u[i][i] for i in range(n)])) if pivots else solution
+
+
+def pivoted_solve(a, b):
+    """a^-1 b for a small dense square SX matrix ``a`` by Gaussian elimination with partial
+    pivoting, the row exchanges selections (``if_else``) in the expression: as LAPACK's getrf would
+    pivot at every value of ``a``, for a matrix whose pivot order cannot be fixed beforehand."""
+    n, k = a.shape[0], b.shape[1]
+    rows = [[a[i, j] for j in range(n)] + [b[i, j] for j in range(k)] for i in range(n)]
+    for c in range(n):
+        for i in range(c + 1, n):  # row c ends up with the largest |entry| of column c
+            swap = ca.fabs(rows[i][c]) > ca.fabs(rows[c][c])
+            pairs = list(zip(rows[i], rows[c], strict=True))
+            rows[c] = [ca.if_else(swap, x, y) for x, y in pairs]
+            rows[i] = [ca.if_else(swap, y, x) for x, y in pairs]
+        for i in range(c + 1, n):
+            f = rows[i][c] / rows[c][c]
+            below = zip(rows[i][c + 1 :], rows[c][c + 1 :], strict=True)
+            rows[i] = rows[i][: c + 1] + [x - f * y for x, y in below]
+    x = [None] * n
+    for i in reversed(range(n)):
+        acc = rows[i][n:]
+        for j in range(i + 1, n):
+            acc = [v - rows[i][j] * xj for v, xj in zip(acc, x[j], strict=True)]
+        x[i] = [v / rows[i][i] for v in acc]
+    return ca.vertcat(*[ca.horzcat(*r) for r in x])
 
 
 def to_numpy(x) -> np.ndarray:

@@ -44,10 +44,12 @@ from suspopt.corners.base import (
     pose_quaternion,
 )
 from suspopt.corners.compliance import CompliantCorner
+from suspopt.model import vehicle_newton
 
 log = logging.getLogger("suspopt")
 G = 9.81  # [m/s²], as the axle load case
 TOL = 1e-13  # Newton's stopping tolerance on the scaled residual's inf-norm
+STEP_TOL = 1e-12  # and on its step's (fast_newton's default)
 ACCEPT = 1e-9  # a solution whose scaled residual exceeds this is reported as failed
 MAX_ITER = 40
 GRIP_TOL_MPS2 = 1e-6  # a curve that ends without a fold: its end to this [m/s²]
@@ -198,6 +200,7 @@ class VehicleGraph:
                                math.radians(rear.static_toe_deg), outboard=-1.0)  # fmt: skip
         # each corner's 7x7 eliminations pivot as at its design pose: the rear's points are numbers,
         # the front's are the symbols hp, so its order is that at ``front_design_hp`` (natural without)
+        self.front_design_hp = None if front_design_hp is None else np.asarray(front_design_hp, dtype=float)
         pivots = {"rear": closure_pivots(back)}
         pivots["front"] = tuple(range(POSE_SIZE)) if front_design_hp is None else front_pivots(
             front_suspension, front_design_hp, car, front_static_camber_deg, front_static_toe_deg
@@ -574,33 +577,9 @@ class VehicleGraph:
                 fns = loaded
         return fns
 
-    def _buffers(self):
-        """This thread's (input, output, evaluate) of each :attr:`_arc` function: a CasADi buffer
-        reads and writes the two arrays in place, a third of a call's cost for these sizes."""
-        if not hasattr(self._local, "buffers"):
-            self._local.buffers = []
-            for fn in self._arc:
-                buf, evaluate = fn.buffer()
-                x, y = np.zeros(fn.nnz_in(0)), np.zeros(fn.nnz_out(0))
-                buf.set_arg(0, memoryview(x))
-                buf.set_res(0, memoryview(y))
-                self._local.buffers.append((x, y, evaluate, buf))  # buf: the arrays' owner
-        return self._local.buffers
-
     def _solve(self, w0, e, p, hp, fold: bool = False) -> _Point:
-        x, y, evaluate, _ = self._buffers()[fold]
-        nw = self._w
-        x[:nw], x[nw : 2 * nw], x[2 * nw], x[2 * nw + 1 :] = w0, e, p, hp
-        evaluate()
-        return self._point(y.copy())
+        return self._solve_columns([(w0, e, p, fold)], np.asarray(hp, dtype=float).reshape(1, -1), 1)[0]
 
-    def _point(self, col) -> _Point:
-        """The :class:`_Point` of one output column of an :attr:`_arc` function."""
-        nw, end = self._w, self._out_end
-        w, out, res = col[:nw], col[nw:end], float(col[end])
-        dw, dout = col[end + 1 : end + 1 + nw], col[end + 1 + nw :]
-        ok = bool(np.all(np.isfinite(w)) and np.isfinite(res) and res <= ACCEPT)
-        return _Point(w[:-1], float(w[-1]), out, res, ok, dw, dout)
 
     # The continuations below are generators: each compiled solve they need they ask for by
     # yielding (w0, e, p, fold), and they are sent its _Point; what they return is their result.
@@ -638,25 +617,133 @@ class VehicleGraph:
         for i in range(len(steps)):
             advance(i, None)
         while asks:
-            for fold in (False, True):
-                rows = [i for i, ask in asks.items() if ask[3] == fold]
-                if rows:
-                    points = self._solve_columns([asks[i] for i in rows], hps[rows], fold, threads)
-                    for i, point in zip(rows, points, strict=True):
-                        advance(i, point)
+            rows = list(asks)
+            points = self._solve_columns([asks[i] for i in rows], hps[rows], threads)
+            for i, point in zip(rows, points, strict=True):
+                advance(i, point)
         return results
 
-    def _solve_columns(self, asks, hps, fold: bool, threads: int) -> list:
-        """The _Points of the solves ``asks`` ((w0, e, p, fold) each) at the rows of ``hps``, in
-        one call of the :attr:`_arc` function mapped over them."""
-        n, nw = len(asks), self._w
-        x, y, evaluate = self._mapped(fold, n, threads)
-        x[:, :nw] = [a[0] for a in asks]
-        x[:, nw : 2 * nw] = [a[1] for a in asks]
-        x[:, 2 * nw] = [a[2] for a in asks]
-        x[:, 2 * nw + 1 :] = hps
+    @cached_property
+    def _block(self):
+        """The :class:`~suspopt.model.vehicle_newton.BlockNewton` of this graph with its two
+        functions compiled (when the graph is), or None: without a design state to take its pivot
+        orders at (``front_design_hp``), or a Jacobian of another structure, the driver's Newton
+        is CasADi's ``fast_newton`` (:attr:`_arc`)."""
+        if self.front_design_hp is None:
+            return None
+        z0 = m.to_numpy(self.design_guess(self.front_design_hp)).ravel()
+        rate_rows = [OUT.index(k) for k in RATES]
+        block = vehicle_newton.BlockNewton.of(self, z0, self.front_design_hp, WHEELS, len(BODY), rate_rows)
+        if block is not None and self.compiled:
+            from suspopt.model.engine import cache_dir
+
+            loaded = m.compile_functions(list(block.functions.values()), cache_dir())
+            if loaded is None:
+                log.warning("no C compiler found: running the whole car in CasADi's virtual machine")
+                self.compiled = False
+            else:
+                block.functions = dict(zip(block.functions, loaded, strict=True))
+        return block
+
+    def _call(self, name: str, x, threads: int = 1):
+        """The rows of the block Newton's function ``name`` at the rows of ``x`` (a column each),
+        in one call (``threads``: for the call of the :attr:`_arc` functions' maps)."""
+        return self._evaluate(name, x)
+
+    def _evaluate(self, name: str, x):
+        """The rows of ``name`` at the rows of ``x`` in one call, through this thread's CasADi
+        buffers, which read and write two arrays in place. Above 8 rows the map is of a multiple
+        of 8 (the last row repeated), so that few maps are built."""
+        n = len(x)
+        size = n if n <= 8 else -(-n // 8) * 8
+        buffers = self._local.__dict__.setdefault("maps", {})
+        if (name, size) not in buffers:
+            fn = self._block.functions[name]
+            mapped = fn if size == 1 else fn.map(size)
+            buf, evaluate = mapped.buffer()
+            xb, yb = np.zeros((size, fn.nnz_in(0))), np.zeros((size, fn.nnz_out(0)))
+            buf.set_arg(0, memoryview(xb))  # C order: a row is a column of the mapped input
+            buf.set_res(0, memoryview(yb))
+            buffers[name, size] = (xb, yb, evaluate, buf, mapped)  # buf and mapped: the owners
+        xb, yb, evaluate = buffers[name, size][:3]
+        xb[:n] = x
+        xb[n:] = x[-1]
         evaluate()
-        return [self._point(col) for col in y.copy()]
+        return yb[:n].copy()
+
+    def _solve_columns(self, asks, hps, threads: int = 1) -> list:
+        """The _Points of the solves ``asks`` ((w0, e, p, fold) each) at the rows of ``hps``:
+        Newton from w0 on the residual and e.w = p, with MAX_ITER iterations, or FOLD_NEWTON_ITER
+        in the fold search (whose steps beyond the fold fail; a step that needs more is halved).
+
+        With the block Newton each iteration of every column still iterating is one mapped call:
+        a column stops when its residual's inf-norm is at most TOL (its tangent from that
+        Jacobian), or after a step of inf-norm at most STEP_TOL or its last iteration (then one
+        more evaluation gives the tangent at its last iterate), as ``fast_newton`` does; at once
+        where its iterate is not finite. A column whose eliminations met a small pivot at its start
+        is solved again by ``fast_newton``. Without it, one call of the :attr:`_arc` functions."""
+        k, nw = len(asks), self._w
+        if self._block is None:
+            return self._points(np.array(self._arc_columns(asks, hps, threads)))
+        x = np.array([a[0] for a in asks], dtype=float).reshape(k, nw)
+        rest = np.empty((k, nw + 1 + self.n_hp))
+        rest[:, :nw] = [a[1] for a in asks]
+        rest[:, nw] = [a[2] for a in asks]
+        rest[:, nw + 1 :] = hps
+        max_iter = np.array([FOLD_NEWTON_ITER if a[3] else MAX_ITER for a in asks])
+        steps, final, poor = np.zeros(k, int), np.zeros(k, bool), np.zeros(k, bool)
+        tangent = np.full((k, nw), np.nan)
+        active = np.arange(k)
+        while len(active):
+            col = self._call("iterate", np.hstack([x[active], rest[active]]), threads)
+            # the pivots at a column's start, its predictor: a diverging Newton's later iterates
+            # leave the region any pivot order was chosen for, and fail with the QR as well
+            first = (steps[active] == 0) & (col[:, 0] <= 1.0)  # and only from a guess near a solution
+            poor[active[first]] |= col[first, -1] < vehicle_newton.PIVOT_FLOOR
+            done = final[active] | (col[:, 0] <= TOL)
+            tangent[active[done]] = col[done, 1 + nw : 1 + 2 * nw]
+            move, step = active[~done], col[~done, 1 : 1 + nw]
+            x[move] -= step
+            steps[move] += 1
+            norm = np.fmax.reduce(np.abs(step), axis=1, initial=0.0)  # as CasADi's: NaN skipped
+            final[move] = (norm <= STEP_TOL) | (steps[move] >= max_iter[move])
+            active = move[np.isfinite(x[move]).all(axis=1)]  # a lost one has no tangent: it failed
+        done = self._call("finish", np.hstack([x, tangent, hps]), threads)
+        n_out = len(OUT)
+        cols = np.hstack([x, done[:, : n_out + 1], tangent, done[:, n_out + 1 :]])
+        if poor.any():  # the design's pivot order did not fit: these by fast_newton's QR
+            again = np.nonzero(poor)[0]
+            cols[again] = self._arc_columns([asks[i] for i in again], hps[again], threads)
+        return self._points(cols)
+
+    def _points(self, cols) -> list:
+        """The :class:`_Point` s of solved columns (rows of ``cols``: w, OUT, the residual's
+        inf-norm, dw/dp, dRATES/dp)."""
+        nw, end = self._w, self._out_end
+        res = cols[:, end]
+        ok = np.isfinite(cols[:, :nw]).all(axis=1) & np.isfinite(res) & (res <= ACCEPT)
+        d = end + 1 + nw  # where dRATES/dp starts
+        return [_Point(c[: nw - 1], float(c[nw - 1]), c[nw:end], float(c[end]), bool(good),
+                       c[end + 1 : d], c[d:]) for c, good in zip(cols, ok, strict=True)]  # fmt: skip
+
+    def _arc_columns(self, asks, hps, threads: int) -> list:
+        """The solved columns of ``asks`` by the :attr:`_arc` functions (``fast_newton``), those of
+        each kind in one mapped call."""
+        out = [None] * len(asks)
+        for fold in (False, True):
+            rows = [i for i, a in enumerate(asks) if a[3] == fold]
+            if not rows:
+                continue
+            n, nw = len(rows), self._w
+            x, y, evaluate = self._mapped(fold, n, threads)
+            x[:, :nw] = [asks[i][0] for i in rows]
+            x[:, nw : 2 * nw] = [asks[i][1] for i in rows]
+            x[:, 2 * nw] = [asks[i][2] for i in rows]
+            x[:, 2 * nw + 1 :] = hps[rows]
+            evaluate()
+            for i, col in zip(rows, y.copy(), strict=True):
+                out[i] = col
+        return out
 
     def _mapped(self, fold: bool, n: int, threads: int):
         """This thread's (input, output, evaluate) of the :attr:`_arc` function ``fold`` mapped
@@ -771,7 +858,9 @@ class VehicleGraph:
             guess = w + length * e
             if back is not None and float(e @ back[1]) > 0:  # the cubic through it and w, in e.w
                 wb, eb = back[0], float(e @ back[1])
-                guess = _cubic(float(e @ wb), wb, back[1] / eb, p0, w, e, p0 + length)
+                cubic = _cubic(float(e @ wb), wb, back[1] / eb, p0, w, e, p0 + length)
+                # unless it strays from the tangent's guess as far as a jump to another branch
+                guess = cubic if np.linalg.norm(cubic - guess) <= FOLD_JUMP * length else guess
             new = yield (guess, e, p0 + length, True)
             if new.ok and np.linalg.norm(np.append(new.z, new.ay) - guess) > FOLD_JUMP * length:
                 new.ok = False  # Newton jumped to another branch of solutions: too long a step
@@ -1040,7 +1129,6 @@ VEHICLE_PERFORMANCE = (
 )  # fmt: skip
 GRIP_SEARCH_MPS2 = 20.0  # the first curve of an "ay_max = grip" problem runs to 2 g or the limit
 _GRAPHS: dict = {}
-_PIVOTS: dict = {}  # (front corner, its hardpoints, ...) -> front_pivots
 
 
 def closure_pivots(corner) -> tuple:
@@ -1063,25 +1151,18 @@ def front_pivots(suspension, hp, car, static_camber_deg, static_toe_deg) -> tupl
 def graph_for(problem) -> VehicleGraph:
     """The (cached) whole-car graph of a ``[load_case] type = "vehicle"`` problem, its numeric
     driver compiled (built on first use, then loaded from the cache directory)."""
-    from suspopt.corners.hardpoints import flat_m
-
-    front_hp = flat_m(problem.hardpoints_mm)
-    # the front's pivot order is of the problem's hardpoints: problems of one model share a graph
-    # only where it is the same, so a problem's results never depend on which one built the graph
-    at = (problem.suspension, front_hp.tobytes(), problem.vehicle, problem.static_camber_deg,
-          problem.static_toe_deg)  # fmt: skip
-    if at not in _PIVOTS:
-        _PIVOTS[at] = front_pivots(problem.suspension, front_hp, problem.vehicle, problem.static_camber_deg,
-                                   problem.static_toe_deg)  # fmt: skip
-    key = (problem.model_key(), _PIVOTS[at])
+    # the graph's pivot orders are taken at the problem's design: problems of one model share a
+    # graph only where their designs are the same, so that a problem's results are its own
+    design = problem.design_vector()
+    key = (problem.model_key(), design.tobytes())
     if key not in _GRAPHS:
         case = problem.load_case
         _GRAPHS[key] = VehicleGraph(
             problem.suspension, problem.tyre, problem.vehicle, case.front, case.rear, case.steering,
             problem.static_camber_deg, problem.static_toe_deg, compiled=True, front_bushings=problem.bushings,
-            rate_factors=bool(problem.rate_names()), front_design_hp=front_hp,
+            rate_factors=bool(problem.rate_names()), front_design_hp=design,
         )  # fmt: skip
-        _GRAPHS[key]._arc, _GRAPHS[key].design_rates  # built here, so that threads may share the graph
+        _GRAPHS[key]._block, _GRAPHS[key].design_rates  # built here, so that threads may share the graph
     return _GRAPHS[key]
 
 
@@ -1114,9 +1195,22 @@ def vehicle_curve(problem, hp) -> VehicleCurve:
 
 
 def vehicle_curves(problem, hps, threads: int) -> list:
-    """:func:`vehicle_curve` of each row of ``hps`` [m], solved in lockstep on ``threads`` threads
-    (:meth:`VehicleGraph.run_batch`): the same curves, to the last bit."""
-    return graph_for(problem).run_batch([vehicle_curve_steps(problem, hp) for hp in hps], hps, threads)
+    """:func:`vehicle_curve` of each row of ``hps`` [m]: the rows in ``threads`` shares, each share
+    on a thread of its own solved in lockstep (:meth:`VehicleGraph.run_batch`); the same curves,
+    to the last bit. A thread's compiled calls release the GIL, so one share's solves run while
+    the other's Python between rounds runs (CasADi's own "thread" maps ran serially here)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    graph, hps = graph_for(problem), np.asarray(hps, dtype=float)
+
+    def share(rows):
+        return graph.run_batch([vehicle_curve_steps(problem, hp) for hp in rows], rows, 1)
+
+    parts = max(1, min(threads, len(hps) // 8))
+    if parts == 1:
+        return share(hps)
+    with ThreadPoolExecutor(parts) as pool:
+        return [c for part in pool.map(share, np.array_split(hps, parts)) for c in part]
 
 
 def vehicle_curve_steps(problem, hp):

@@ -1,0 +1,110 @@
+"""Newton for the whole car with its linear algebra by blocks.
+
+The Jacobian of the whole car's residual (docs/model.md, "Whole car") is bordered block diagonal:
+the rows of a corner and of its axle's other corner (the anti-roll bar couples them) depend on
+that axle's states and wheel loads and on the border, the body's five unknowns and ay, while the
+border's rows (the five balances and the family's row e.w = p) depend on everything. A sparse QR of
+the whole fills in completely (those rows couple every column) and was most of a Newton
+iteration's cost. Here each axle's block A is eliminated in the graph (``lu_solve``, its rows in
+the order of partial pivoting at the design state, so it is symbolic and compiled with the rest),
+which leaves a Schur complement of the border's size (6 x 6), solved with partial pivoting in the
+expression too (``pivoted_solve``): it is where the system can turn singular (at the grip limit's
+fold, where the family's row keeps it regular).
+
+:class:`BlockNewton` runs Newton on every column of a batch: each iteration of every column still
+iterating is one call of the compiled ``iterate`` mapped over them, the step and the family's
+tangent from one elimination. The tests on the residual and the step are ``fast_newton``'s. A
+column whose elimination meets a pivot below PIVOT_FLOOR of its block's largest entry (the design's
+pivot order no longer fits its state) is solved again by the graph's ``fast_newton`` and its QR.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from suspopt.core import maths as m
+
+PIVOT_FLOOR = 1e-10  # a pivot below this share of its block's largest entry: solve by QR instead
+
+
+class BlockNewton:
+    """The block structure of a :class:`~suspopt.model.vehicle.VehicleGraph`'s Jacobian and the two
+    compiled functions Newton runs on; None from :meth:`of` where the Jacobian has no such
+    structure.
+
+    - ``iterate``: (w, e, p, hp) -> (the inf-norm of the family's residual g, J^-1 g, J^-1 u, the
+      smallest pivot of the axles' eliminations over its block's largest entry), u the unit
+      vector of the family's row;
+    - ``finish``: (w, dw/dp, hp) -> (OUT, the residual's inf-norm, dRATES/dp).
+    """
+
+    def __init__(self, graph, blocks, z0, hp0, rate_rows):
+        self.graph = graph
+        nw, nu = graph._w, graph.n_unknowns
+        (self.rows_f, self.cols_f), (self.rows_r, self.cols_r), (self.rows_b, self.cols_b) = blocks
+        z, ay, res, out = graph._outputs()
+        res, out = m.cse([res, out])
+        w = m.vertcat(z, ay)
+        e, p = m.sym("e", nw), m.sym("p")
+        g = m.vertcat(res, m.dot(e, w) - p)
+        jac = m.jacobian(g, w)
+        # each axle block's pivot order: partial pivoting at the design state
+        numeric = m.Function("design_jacobian", [w, e, p, graph.hp], [jac])
+        u = np.eye(nw)[-1]
+        j0 = m.to_numpy(numeric(np.append(z0, 0.0), u, 0.0, hp0))
+        rhs = m.horzcat(g, m.DM(u))
+        nb = len(self.cols_b)
+        quality = []
+        solved = []
+        for rows, cols in ((self.rows_f, self.cols_f), (self.rows_r, self.cols_r)):
+            a = jac[rows, cols]
+            order = m.pivot_rows(j0[np.ix_(rows, cols)])
+            x, piv = m.lu_solve(a, m.horzcat(jac[rows, self.cols_b], rhs[rows, :]), order, pivots=True)
+            solved.append((x, jac[self.rows_b, cols]))
+            quality.append(m.mmin(m.fabs(piv)) / m.mmax(m.fabs(a)))
+        schur = jac[self.rows_b, self.cols_b] - sum(c @ x[:, :nb] for x, c in solved)
+        right = rhs[self.rows_b, :] - sum(c @ x[:, nb:] for x, c in solved)
+        border = m.pivoted_solve(m.densify(schur), m.densify(right))  # pivoting: the fold is here
+        parts = {}
+        for (x, _), cols in zip(solved, (self.cols_f, self.cols_r), strict=True):
+            parts.update(zip(cols, m.vertsplit(x[:, nb:] - x[:, :nb] @ border), strict=True))
+        parts.update(zip(self.cols_b, m.vertsplit(border), strict=True))
+        both = m.densify(m.vertcat(*[parts[i] for i in range(nw)]))  # (J^-1 g, J^-1 u) in w's order
+        column = [m.norm_inf(g), both[:, 0], both[:, 1], m.fmin(*quality)]
+        x = m.sym("x", 2 * nw + 1 + graph.n_hp)  # (w, e, p, hp)
+        iterate = m.substitute(m.vertcat(*column), m.vertcat(w, e, p, graph.hp), x)
+        fns = [m.Function("vehicle_block_iterate", [x], [iterate], {"cse": True})]
+        rates = m.vertcat(*[out[i] for i in rate_rows])
+        y = m.sym("y", 2 * nw + graph.n_hp)  # (w, dw/dp, hp)
+        finish = m.densify(m.vertcat(out, m.norm_inf(res), m.jacobian(rates, w) @ y[nw : 2 * nw]))
+        finish = m.substitute(finish, m.vertcat(w, graph.hp), m.vertcat(y[:nw], y[2 * nw :]))
+        fns.append(m.Function("vehicle_block_finish", [y], [finish], {"cse": True}))
+        self.functions = dict(zip(("iterate", "finish"), fns, strict=True))
+        self.nu, self.nw, self.nb = nu, nw, nb
+
+    @classmethod
+    def of(cls, graph, z0, hp0, wheels, n_body, rate_rows):
+        """The graph's BlockNewton at its design state ``z0`` and hardpoints ``hp0``, or None where
+        its Jacobian is not bordered block diagonal; ``wheels`` its corners' names, front pair
+        first, ``n_body`` the body's unknowns (first in z), ``rate_rows`` the rows of OUT whose
+        rates the driver reads."""
+        nu = graph.n_unknowns
+        sizes = [graph._corner_of(w).state_size for w in wheels]
+        rows, start = [], 0
+        for size in sizes:  # a corner's rows: its closure, ground contact and held coordinate
+            rows.append(list(range(start, start + size + 1)))
+            start += size + 1
+        states = [list(range(a, a + n)) for a, n in zip(graph._starts, sizes, strict=True)]
+        loads = [nu - 4 + i for i in range(4)]
+        front = (rows[0] + rows[1], states[0] + states[1] + loads[:2])
+        rear = (rows[2] + rows[3], states[2] + states[3] + loads[2:])
+        border = (list(range(start, nu + 1)), list(range(n_body)) + [nu])
+        if len(border[0]) != len(border[1]) or any(len(r) != len(c) for r, c in (front, rear)):
+            return None
+        z, ay, res, _ = graph._outputs()
+        w = m.vertcat(z, ay)
+        e, p = m.sym("e", graph._w), m.sym("p")
+        pattern = np.array(m.jacobian(m.vertcat(res, m.dot(e, w) - p), w).sparsity(), dtype=bool)
+        if pattern[np.ix_(front[0], rear[1])].any() or pattern[np.ix_(rear[0], front[1])].any():
+            return None
+        return cls(graph, (front, rear, border), z0, hp0, rate_rows)
