@@ -108,4 +108,5 @@ def test_the_block_newton_solves_as_fast_newton():
     for a, b in zip(block, qr, strict=True):
         assert a.ok and b.ok
         assert np.allclose(a.z, b.z, rtol=0, atol=1e-10) and abs(a.ay - b.ay) < 1e-10
-        assert np.allclose(a.dw, b.dw, rtol=1e-8, atol=1e-10) and np.allclose(a.dout, b.dout, rtol=1e-8, atol=1e-9)
+        assert np.allclose(a.dw, b.dw, rtol=1e-8, atol=1e-10)
+        assert np.allclose(a.dout, b.dout, rtol=1e-8, atol=1e-9)

@@ -583,9 +583,10 @@ class VehicleGraph:
 
     # The continuations below are generators: each compiled solve they need they ask for by
     # yielding (w0, e, p, fold), and they are sent its _Point; what they return is their result.
-    # :meth:`run` answers one of them call by call; :meth:`run_batch` answers many in lockstep,
-    # each round's asks in one mapped call of the compiled function on threads. Either way each
-    # configuration sees the same sequence of solves, so its results are the same to the last bit.
+    # :meth:`run` answers one of them solve by solve; :meth:`run_batch` answers many in lockstep,
+    # each round's asks solved together (:meth:`_solve_columns`, each Newton iteration of them one
+    # mapped call). Either way each configuration sees the same sequence of solves, so its
+    # results are the same to the last bit.
 
     def run(self, steps, hp):
         """The result of the continuation ``steps`` (a generator of this class) for front
@@ -599,11 +600,11 @@ class VehicleGraph:
         except StopIteration as done:
             return done.value
 
-    def run_batch(self, steps: list, hps, threads: int) -> list:
+    def run_batch(self, steps: list, hps, threads: int = 1) -> list:
         """The results of the continuations ``steps``, one per row of ``hps`` [m], solved in
-        lockstep: each round, every continuation's pending solve is one column of a call of the
-        compiled function mapped over the round's columns on ``threads`` threads (CasADi's own,
-        outside the GIL)."""
+        lockstep: each round, every continuation's pending solve is a column of one
+        :meth:`_solve_columns` (``threads``: for CasADi's maps where it falls back on
+        ``fast_newton``; :func:`vehicle_curves` puts shares of a batch on threads)."""
         hps = np.asarray(hps, dtype=float)
         results, asks = [None] * len(steps), {}
 
@@ -644,11 +645,6 @@ class VehicleGraph:
             else:
                 block.functions = dict(zip(block.functions, loaded, strict=True))
         return block
-
-    def _call(self, name: str, x, threads: int = 1):
-        """The rows of the block Newton's function ``name`` at the rows of ``x`` (a column each),
-        in one call (``threads``: for the call of the :attr:`_arc` functions' maps)."""
-        return self._evaluate(name, x)
 
     def _evaluate(self, name: str, x):
         """The rows of ``name`` at the rows of ``x`` in one call, through this thread's CasADi
@@ -695,7 +691,7 @@ class VehicleGraph:
         tangent = np.full((k, nw), np.nan)
         active = np.arange(k)
         while len(active):
-            col = self._call("iterate", np.hstack([x[active], rest[active]]), threads)
+            col = self._evaluate("iterate", np.hstack([x[active], rest[active]]))
             # the pivots at a column's start, its predictor: a diverging Newton's later iterates
             # leave the region any pivot order was chosen for, and fail with the QR as well
             first = (steps[active] == 0) & (col[:, 0] <= 1.0)  # and only from a guess near a solution
@@ -708,7 +704,7 @@ class VehicleGraph:
             norm = np.fmax.reduce(np.abs(step), axis=1, initial=0.0)  # as CasADi's: NaN skipped
             final[move] = (norm <= STEP_TOL) | (steps[move] >= max_iter[move])
             active = move[np.isfinite(x[move]).all(axis=1)]  # a lost one has no tangent: it failed
-        done = self._call("finish", np.hstack([x, tangent, hps]), threads)
+        done = self._evaluate("finish", np.hstack([x, tangent, hps]))
         n_out = len(OUT)
         cols = np.hstack([x, done[:, : n_out + 1], tangent, done[:, n_out + 1 :]])
         if poor.any():  # the design's pivot order did not fit: these by fast_newton's QR

@@ -4,9 +4,10 @@ The design factors are the axle engine's own functions of the front corner (comp
 way, so a whole-car sweep's factors equal an axle sweep's of the same corner to the last bit).
 The whole car's curve continues along ay with Python control flow (:meth:`VehicleGraph.solve
 <suspopt.model.vehicle.VehicleGraph.solve>`), so it is no mapped graph; but the configurations
-are solved in lockstep (:func:`~suspopt.model.vehicle.vehicle_curves`): each round, the solve
-that every configuration's continuation asks for next is one column of a single call of the
-compiled function mapped over them on CasADi's threads, outside the GIL.
+are solved in lockstep (:func:`~suspopt.model.vehicle.vehicle_curves`): each round, the solves
+that the configurations' continuations ask for next are solved together, every Newton iteration
+of them one call of the compiled function mapped over them; the batch is split between threads,
+each with a lockstep of its own (a compiled call releases the GIL).
 """
 
 from __future__ import annotations
