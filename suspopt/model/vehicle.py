@@ -1194,7 +1194,8 @@ def vehicle_curves(problem, hps, threads: int) -> list:
     """:func:`vehicle_curve` of each row of ``hps`` [m]: the rows in ``threads`` shares, each share
     on a thread of its own solved in lockstep (:meth:`VehicleGraph.run_batch`); the same curves,
     to the last bit. A thread's compiled calls release the GIL, so one share's solves run while
-    the other's Python between rounds runs (CasADi's own "thread" maps ran serially here)."""
+    the other's Python between rounds runs (a CasADi "thread" map of these calls, of 1-2 ms each,
+    ran no faster than a serial one, while the axle's, of calls of half a second, gains 1.5x)."""
     from concurrent.futures import ThreadPoolExecutor
 
     graph, hps = graph_for(problem), np.asarray(hps, dtype=float)
