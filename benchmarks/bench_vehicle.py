@@ -6,8 +6,8 @@ steering system (#21), whose weave each evaluation runs: the car is timed with i
 (#20's comparison) and with the system, beside the axle given the same system. Both sweeps run in
 this process with the figures drawn here, into temporary directories; both graphs run compiled
 (loaded from the cache after the first run on a machine): the axle's mapped over a chunk on its
-default threads, the whole car's configurations in lockstep, each round's solves one call of its
-compiled function mapped over them on the same threads.
+default threads, the whole car's configurations split between threads, each share in lockstep
+(each Newton iteration of a round's solves one call of its compiled function mapped over them).
 Every problem is first swept once untimed: a process's first sweep also loads what later ones
 reuse (the axle's compiled mapped graph, matplotlib's fonts and caches: about 1.3 ms a configuration
 of the axle's 3 ms), which the car, swept after the axle, would otherwise be spared.
