@@ -110,3 +110,24 @@ def test_the_block_newton_solves_as_fast_newton():
         assert np.allclose(a.z, b.z, rtol=0, atol=1e-10) and abs(a.ay - b.ay) < 1e-10
         assert np.allclose(a.dw, b.dw, rtol=1e-8, atol=1e-10)
         assert np.allclose(a.dout, b.dout, rtol=1e-8, atol=1e-9)
+
+
+def test_a_structural_order_and_its_pivots():
+    # the pattern's order skips a structural zero on the diagonal; its quality is 1 where it is
+    # also partial pivoting's, and the ratio of the pivot to its column's largest otherwise
+    pattern = np.array([[0, 1, 1], [1, 1, 0], [1, 0, 1]], dtype=bool)
+    order = m.structural_rows(pattern)
+    assert order == (1, 0, 2)
+    a = np.array([[0.0, 2.0, 1.0], [4.0, 1.0, 0.0], [1.0, 0.0, 3.0]])
+    assert m.pivot_quality(a, order) == pytest.approx(1.0)
+    assert m.pivot_quality(a, (2, 0, 1)) == pytest.approx(0.25)  # 1 against the column's 4
+
+
+def test_a_moved_design_shares_its_models_graph():
+    # the pivot orders are the pattern's (or threshold pivoting's): a design moved by a few mm keeps
+    # them, so it shares the graph and its compiled code, and the offsets evaluate in it
+    from suspopt.model.vehicle import graph_for
+
+    problem = suspopt.load_problem("problems/thesis_vehicle.toml")
+    moved = problem.with_offsets({"h3_dz_mm": 5.0, "h4_dx_mm": -5.0})
+    assert graph_for(moved) is graph_for(problem)

@@ -31,19 +31,20 @@ def problem():
 
 @pytest.fixture(scope="module")
 def rows(problem):
+    # 18 rows: enough for vehicle_curves to split them between 2 threads (8 a share at least)
     base = flat_m(problem.hardpoints_mm)
-    return [base + 1e-3 * k * np.eye(len(base))[i] for k in (-4, 4) for i in range(3)]
+    return [base + 1e-3 * k * np.eye(len(base))[i] for k in (-4, -2, 4) for i in range(6)]
 
 
 @pytest.mark.slow
 def test_threads_solve_the_same_curves_as_one_thread(problem, rows):
     # each thread calls the compiled solves through its own CasADi buffers: shared ones would mix
     # two configurations' iterates, and the curves would differ from those solved one at a time
-    serial = [vehicle_curve(problem, hp) for hp in rows]
+    serial = [vehicle_curve(problem, hp) for hp in rows[:6]]
     with ThreadPoolExecutor(2) as pool:
-        threaded = list(pool.map(lambda hp: vehicle_curve(problem, hp), rows * 2))
+        threaded = list(pool.map(lambda hp: vehicle_curve(problem, hp), rows[:6] * 2))
     for k, curve in enumerate(threaded):
-        _same(curve, serial[k % len(rows)])
+        _same(curve, serial[k % 6])
 
 
 @pytest.mark.slow

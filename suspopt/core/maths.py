@@ -76,17 +76,57 @@ class Layout:
         return {n: column[i] for n, i in self._index.items()}
 
 
+PIVOT_THRESHOLD = 0.1  # threshold pivoting: a row keeps its place unless below this share of the largest
+
+
 def pivot_rows(a) -> tuple:
-    """The row order that Gaussian elimination with partial pivoting takes on the numeric square
-    matrix ``a``: the rows of the pivots, in turn (for :func:`lu_solve`)."""
+    """The row order of Gaussian elimination with threshold partial pivoting on the numeric square
+    matrix ``a``: the rows of the pivots, in turn (for :func:`lu_solve`). A row stays the pivot of
+    its own column while it is at least PIVOT_THRESHOLD of that column's largest candidate (as
+    sparse LU codes pivot), so that the order does not change with every small change of ``a``:
+    the growth of the elimination stays below (1 + 1/PIVOT_THRESHOLD) per column."""
     a = np.array(a, dtype=float)
     order = list(range(len(a)))
     for k in range(len(a)):
-        i = k + int(np.argmax(np.abs(a[k:, k])))
+        column = np.abs(a[k:, k])
+        i = k if column[0] >= PIVOT_THRESHOLD * column.max() else k + int(np.argmax(column))
         a[[k, i]], order[k], order[i] = a[[i, k]], order[i], order[k]
         if a[k, k] != 0.0:
             a[k + 1 :, k:] -= np.outer(a[k + 1 :, k] / a[k, k], a[k, k:])
     return tuple(order)
+
+
+def structural_rows(pattern) -> tuple:
+    """A row order for Gaussian elimination from a square sparsity ``pattern`` alone (True where
+    an entry may be nonzero): in each column the first remaining row that may be nonzero there,
+    its fill-in followed. It depends on no value, so matrices of one pattern share it."""
+    pattern = np.array(pattern, dtype=bool)
+    rows, order = list(range(len(pattern))), []
+    for k in range(len(pattern)):
+        candidates = [r for r in rows if pattern[r, k]]
+        if not candidates:
+            raise ValueError(f"column {k} of the pattern is structurally zero")
+        r = candidates[0]
+        order.append(r)
+        rows.remove(r)
+        for other in rows:
+            if pattern[other, k]:
+                pattern[other] |= pattern[r]
+    return tuple(order)
+
+
+def pivot_quality(a, rows) -> float:
+    """The smallest ratio of a pivot to the largest candidate of its column when Gaussian
+    elimination takes the rows of the numeric square matrix ``a`` in the order ``rows``
+    (1 for partial pivoting; the growth of the elimination is at most 1 + 1/ratio per column)."""
+    a = np.array(a, dtype=float)[list(rows)]
+    worst = 1.0
+    for k in range(len(a)):
+        column = np.abs(a[k:, k])
+        worst = min(worst, column[0] / column.max() if column.max() > 0 else 0.0)
+        if a[k, k] != 0.0:
+            a[k + 1 :, k:] -= np.outer(a[k + 1 :, k] / a[k, k], a[k, k:])
+    return worst
 
 
 def lu_solve(a, b, rows, pivots: bool = False):

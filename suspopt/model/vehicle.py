@@ -175,7 +175,8 @@ class VehicleGraph:
 
     def __init__(self, front_suspension, front_tyre, car, front_setup, rear, steering,
                  front_static_camber_deg=0.0, front_static_toe_deg=0.0, compiled: bool = False,
-                 front_bushings=(), rate_factors: bool = False, front_design_hp=None):  # fmt: skip
+                 front_bushings=(), rate_factors: bool = False, front_design_hp=None,
+                 pivots: tuple | None = None):  # fmt: skip
         from suspopt.corners.hardpoints import flat_m
 
         self.compiled = compiled
@@ -185,6 +186,8 @@ class VehicleGraph:
         self.weight = self.mass * G
         self.speed = car.speed_mps
         kind = corners.get(front_suspension).corner
+        self.front_kind = front_suspension
+        self.front_static_deg = (front_static_camber_deg, front_static_toe_deg)
         # with ``rate_factors`` the input is the design vector: the front hardpoints, then a factor
         # per front bushing rate (docs/model.md §12.8)
         n_factors = 2 * len(front_bushings) if rate_factors else 0
@@ -201,10 +204,17 @@ class VehicleGraph:
         # each corner's 7x7 eliminations pivot as at its design pose: the rear's points are numbers,
         # the front's are the symbols hp, so its order is that at ``front_design_hp`` (natural without)
         self.front_design_hp = None if front_design_hp is None else np.asarray(front_design_hp, dtype=float)
-        pivots = {"rear": closure_pivots(back)}
-        pivots["front"] = tuple(range(POSE_SIZE)) if front_design_hp is None else front_pivots(
-            front_suspension, front_design_hp, car, front_static_camber_deg, front_static_toe_deg
-        )
+        # the pivot orders (front 7x7, rear 7x7, front axle block, rear axle block): given, or
+        # threshold partial pivoting at the design (:meth:`pivot_orders`); the front's 7x7 in the
+        # natural order without a design (its points are symbols)
+        self._given = pivots
+        if pivots is None:
+            front_order = tuple(range(POSE_SIZE)) if front_design_hp is None else front_pivots(
+                front_suspension, front_design_hp, car, front_static_camber_deg, front_static_toe_deg
+            )
+            pivots = (front_order, closure_pivots(back))
+        self.orders = tuple(pivots)
+        pivots = {"front": pivots[0], "rear": pivots[1]}
         self.axles = {}
         for name, c, tyre, setup, rack, bushings in (
             ("front", front, front_tyre, front_setup, True, front_bushings),
@@ -630,12 +640,13 @@ class VehicleGraph:
         functions compiled (when the graph is), or None: without a design state to take its pivot
         orders at (``front_design_hp``), or a Jacobian of another structure, the driver's Newton
         is CasADi's ``fast_newton`` (:attr:`_arc`)."""
-        if self.front_design_hp is None:
+        if self.front_design_hp is None or self._blocks is None:
             return None
-        z0 = m.to_numpy(self.design_guess(self.front_design_hp)).ravel()
+        if len(self.orders) == 2:  # the axles' orders at this graph's design
+            self.orders = self.orders + self._axle_orders(self.front_design_hp)
         rate_rows = [OUT.index(k) for k in RATES]
-        block = vehicle_newton.BlockNewton.of(self, z0, self.front_design_hp, WHEELS, len(BODY), rate_rows)
-        if block is not None and self.compiled:
+        block = vehicle_newton.BlockNewton(self, self._blocks, self.orders[2:], rate_rows)
+        if self.compiled:
             from suspopt.model.engine import cache_dir
 
             loaded = m.compile_functions(list(block.functions.values()), cache_dir())
@@ -645,6 +656,37 @@ class VehicleGraph:
             else:
                 block.functions = dict(zip(block.functions, loaded, strict=True))
         return block
+
+    @cached_property
+    def _blocks(self):
+        """The block structure of the Jacobian (:meth:`BlockNewton.blocks
+        <suspopt.model.vehicle_newton.BlockNewton.blocks>`), or None."""
+        return vehicle_newton.BlockNewton.blocks(self, WHEELS, len(BODY))
+
+    @cached_property
+    def _jacobian(self):
+        """(w, e, p, hp) -> the family's Jacobian dg/dw, in CasADi's virtual machine: for the pivot
+        orders of a design."""
+        z, ay, res, _ = self._outputs()
+        w = m.vertcat(z, ay)
+        e, p = m.sym("e", self._w), m.sym("p")
+        jac = m.jacobian(m.vertcat(res, m.dot(e, w) - p), w)
+        return m.Function("vehicle_jacobian", [w, e, p, self.hp], [jac])
+
+    def _axle_orders(self, design) -> tuple:
+        """The two axle blocks' pivot orders at the design state of the design vector ``design``."""
+        z0 = m.to_numpy(self.design_guess(design)).ravel()
+        jac = m.to_numpy(self._jacobian(np.append(z0, 0.0), self._e_ay, 0.0, design))
+        pattern = np.array(self._jacobian.sparsity_out(0), dtype=bool)
+        return vehicle_newton.BlockNewton.orders(self._blocks, jac, pattern)
+
+    def pivot_orders(self, design) -> tuple:
+        """Every pivot order the driver takes at the design vector ``design`` (front 7x7, rear
+        7x7, and the two axle blocks where the Jacobian has them): graphs of one model with equal
+        orders are the same graph."""
+        front = front_pivots(self.front_kind, design, self.car, *self.front_static_deg)
+        axles = () if self._blocks is None else self._axle_orders(design)
+        return (front, self.orders[1], *axles)
 
     def _evaluate(self, name: str, x):
         """The rows of ``name`` at the rows of ``x`` in one call, through this thread's CasADi
@@ -725,6 +767,8 @@ class VehicleGraph:
     def _arc_columns(self, asks, hps, threads: int) -> list:
         """The solved columns of ``asks`` by the :attr:`_arc` functions (``fast_newton``), those of
         each kind in one mapped call."""
+        with _ARC_LOCK:  # built once, whichever thread needs it first
+            self._arc  # noqa: B018
         out = [None] * len(asks)
         for fold in (False, True):
             rows = [i for i, a in enumerate(asks) if a[3] == fold]
@@ -1124,7 +1168,10 @@ VEHICLE_PERFORMANCE = (
     "on_centre_rate_N_per_mps2", "drop_rate_N_per_deg", "drop_rate_N_per_mps2",
 )  # fmt: skip
 GRIP_SEARCH_MPS2 = 20.0  # the first curve of an "ay_max = grip" problem runs to 2 g or the limit
-_GRAPHS: dict = {}
+_GRAPHS: dict = {}  # (model, pivot orders) -> graph
+_FIRST: dict = {}  # model -> its first graph, which takes the orders of other designs
+_ORDERS: dict = {}  # (model, design) -> pivot orders
+_ARC_LOCK = threading.Lock()
 
 
 def closure_pivots(corner) -> tuple:
@@ -1146,20 +1193,36 @@ def front_pivots(suspension, hp, car, static_camber_deg, static_toe_deg) -> tupl
 
 def graph_for(problem) -> VehicleGraph:
     """The (cached) whole-car graph of a ``[load_case] type = "vehicle"`` problem, its numeric
-    driver compiled (built on first use, then loaded from the cache directory)."""
-    # the graph's pivot orders are taken at the problem's design: problems of one model share a
-    # graph only where their designs are the same, so that a problem's results are its own
+    driver compiled (built on first use, then loaded from the cache directory).
+
+    The driver's pivot orders are taken at the problem's design (threshold pivoting, so that a
+    moved design keeps them as a rule): problems of one model share a graph where their orders
+    agree, and a problem's results never depend on which problem built a graph first."""
     design = problem.design_vector()
-    key = (problem.model_key(), design.tobytes())
+    model = problem.model_key()
+    at = (model, design.tobytes())
+    if at not in _ORDERS:
+        first = _FIRST.get(model)
+        if first is None:  # the model's first graph: its own orders at this design
+            first = _FIRST[model] = _build_graph(problem, design, None)
+            _GRAPHS[model, first.orders] = first
+        same = first.front_design_hp.tobytes() == design.tobytes()
+        _ORDERS[at] = first.orders if same else first.pivot_orders(design)
+    key = (model, _ORDERS[at])
     if key not in _GRAPHS:
-        case = problem.load_case
-        _GRAPHS[key] = VehicleGraph(
-            problem.suspension, problem.tyre, problem.vehicle, case.front, case.rear, case.steering,
-            problem.static_camber_deg, problem.static_toe_deg, compiled=True, front_bushings=problem.bushings,
-            rate_factors=bool(problem.rate_names()), front_design_hp=design,
-        )  # fmt: skip
-        _GRAPHS[key]._block, _GRAPHS[key].design_rates  # built here, so that threads may share the graph
+        _GRAPHS[key] = _build_graph(problem, design, _ORDERS[at])
     return _GRAPHS[key]
+
+
+def _build_graph(problem, design, orders) -> VehicleGraph:
+    case = problem.load_case
+    graph = VehicleGraph(
+        problem.suspension, problem.tyre, problem.vehicle, case.front, case.rear, case.steering,
+        problem.static_camber_deg, problem.static_toe_deg, compiled=True, front_bushings=problem.bushings,
+        rate_factors=bool(problem.rate_names()), front_design_hp=design, pivots=orders,
+    )  # fmt: skip
+    graph._block, graph.design_rates  # noqa: B018  built here, so that threads may share the graph
+    return graph
 
 
 def vehicle_grid(problem, hp) -> tuple:

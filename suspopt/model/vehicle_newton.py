@@ -6,7 +6,8 @@ that axle's states and wheel loads and on the border, the body's five unknowns a
 border's rows (the five balances and the family's row e.w = p) depend on everything. A sparse QR of
 the whole fills in completely (those rows couple every column) and was most of a Newton
 iteration's cost. Here each axle's block A is eliminated in the graph (``lu_solve``, its rows in
-the order of partial pivoting at the design state, so it is symbolic and compiled with the rest),
+the order of threshold partial pivoting at a design state, so it is symbolic and compiled with the
+rest),
 which leaves a Schur complement of the border's size (6 x 6), solved with partial pivoting in the
 expression too (``pivoted_solve``): it is where the system can turn singular (at the grip limit's
 fold, where the family's row keeps it regular).
@@ -14,8 +15,8 @@ fold, where the family's row keeps it regular).
 :class:`BlockNewton` runs Newton on every column of a batch: each iteration of every column still
 iterating is one call of the compiled ``iterate`` mapped over them, the step and the family's
 tangent from one elimination. The tests on the residual and the step are ``fast_newton``'s. A
-column whose elimination meets a pivot below PIVOT_FLOOR of its block's largest entry (the design's
-pivot order no longer fits its state) is solved again by the graph's ``fast_newton`` and its QR.
+column whose elimination meets a pivot below PIVOT_FLOOR of its block's largest entry at its start
+(the pivot order does not fit that state) is solved again by the graph's ``fast_newton`` and its QR.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import numpy as np
 from suspopt.core import maths as m
 
 PIVOT_FLOOR = 1e-10  # a pivot below this share of its block's largest entry: solve by QR instead
+STRUCTURAL_FLOOR = 1e-3  # the pattern's pivot order serves a design whose pivots are at least this share
 
 
 class BlockNewton:
@@ -38,7 +40,7 @@ class BlockNewton:
     - ``finish``: (w, dw/dp, hp) -> (OUT, the residual's inf-norm, dRATES/dp).
     """
 
-    def __init__(self, graph, blocks, z0, hp0, rate_rows):
+    def __init__(self, graph, blocks, orders, rate_rows):
         self.graph = graph
         nw, nu = graph._w, graph.n_unknowns
         (self.rows_f, self.cols_f), (self.rows_r, self.cols_r), (self.rows_b, self.cols_b) = blocks
@@ -48,17 +50,14 @@ class BlockNewton:
         e, p = m.sym("e", nw), m.sym("p")
         g = m.vertcat(res, m.dot(e, w) - p)
         jac = m.jacobian(g, w)
-        # each axle block's pivot order: partial pivoting at the design state
-        numeric = m.Function("design_jacobian", [w, e, p, graph.hp], [jac])
         u = np.eye(nw)[-1]
-        j0 = m.to_numpy(numeric(np.append(z0, 0.0), u, 0.0, hp0))
         rhs = m.horzcat(g, m.DM(u))
         nb = len(self.cols_b)
         quality = []
         solved = []
-        for rows, cols in ((self.rows_f, self.cols_f), (self.rows_r, self.cols_r)):
+        axles = ((self.rows_f, self.cols_f), (self.rows_r, self.cols_r))
+        for (rows, cols), order in zip(axles, orders, strict=True):
             a = jac[rows, cols]
-            order = m.pivot_rows(j0[np.ix_(rows, cols)])
             x, piv = m.lu_solve(a, m.horzcat(jac[rows, self.cols_b], rhs[rows, :]), order, pivots=True)
             solved.append((x, jac[self.rows_b, cols]))
             quality.append(m.mmin(m.fabs(piv)) / m.mmax(m.fabs(a)))
@@ -82,12 +81,11 @@ class BlockNewton:
         self.functions = dict(zip(("iterate", "finish"), fns, strict=True))
         self.nu, self.nw, self.nb = nu, nw, nb
 
-    @classmethod
-    def of(cls, graph, z0, hp0, wheels, n_body, rate_rows):
-        """The graph's BlockNewton at its design state ``z0`` and hardpoints ``hp0``, or None where
-        its Jacobian is not bordered block diagonal; ``wheels`` its corners' names, front pair
-        first, ``n_body`` the body's unknowns (first in z), ``rate_rows`` the rows of OUT whose
-        rates the driver reads."""
+    @staticmethod
+    def blocks(graph, wheels, n_body):
+        """((rows, columns) of the front axle, of the rear, of the border) of the graph's Jacobian,
+        or None where it is not bordered block diagonal; ``wheels`` its corners' names, front pair
+        first, ``n_body`` the body's unknowns (first in z)."""
         nu = graph.n_unknowns
         sizes = [graph._corner_of(w).state_size for w in wheels]
         rows, start = [], 0
@@ -107,4 +105,18 @@ class BlockNewton:
         pattern = np.array(m.jacobian(m.vertcat(res, m.dot(e, w) - p), w).sparsity(), dtype=bool)
         if pattern[np.ix_(front[0], rear[1])].any() or pattern[np.ix_(rear[0], front[1])].any():
             return None
-        return cls(graph, (front, rear, border), z0, hp0, rate_rows)
+        return front, rear, border
+
+    @staticmethod
+    def orders(blocks, jacobian, pattern) -> tuple:
+        """The pivot orders of the two axles' blocks of a numeric Jacobian at a design state: the
+        order of the blocks' sparsity ``pattern`` (:func:`~suspopt.core.maths.structural_rows`,
+        the same for every design of a model, so one compiled graph serves them) where its pivots
+        are at least STRUCTURAL_FLOOR of their columns' largest there, else threshold partial
+        pivoting at that state (:func:`~suspopt.core.maths.pivot_rows`)."""
+        out = []
+        for rows, cols in blocks[:2]:
+            block = jacobian[np.ix_(rows, cols)]
+            order = m.structural_rows(pattern[np.ix_(rows, cols)])
+            out.append(order if m.pivot_quality(block, order) >= STRUCTURAL_FLOOR else m.pivot_rows(block))
+        return tuple(out)
