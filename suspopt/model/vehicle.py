@@ -124,7 +124,7 @@ class _Axle:
         return self.corner.wheel_centre(self.corner.design_pose())[2]
 
 
-@dataclass
+@dataclass(slots=True)
 class _Point:
     """A point solved in the family e.w = p (w = (z, ay)): its unknowns, outputs, residual's
     inf-norm, whether it converged, and the family's tangent there (along ay: (dz/day, 1), and the
@@ -882,11 +882,11 @@ class VehicleGraph:
         """
         sign = 1.0 if step > 0 else -1.0  # the direction in which |ay| grows
         w, t = np.append(pt.z, pt.ay), sign * pt.dw
-        h = abs(step) * float(np.linalg.norm(t))
+        h = abs(step) * _norm(t)
         near = None  # the ay where a failed step's Newton ended, beyond w: the fold is about there
         back = None  # the accepted point before w, and its tangent
         while True:
-            e = t / np.linalg.norm(t)  # the family's tangent at w is e itself
+            e = t / _norm(t)  # the family's tangent at w is e itself
             p0 = float(e @ w)
             length = h  # this step's: h, or less to stay short of where a failed one ended
             if near is not None:
@@ -900,9 +900,9 @@ class VehicleGraph:
                 wb, eb = back[0], float(e @ back[1])
                 cubic = _cubic(float(e @ wb), wb, back[1] / eb, p0, w, e, p0 + length)
                 # unless it strays from the tangent's guess as far as a jump to another branch
-                guess = cubic if np.linalg.norm(cubic - guess) <= FOLD_JUMP * length else guess
+                guess = cubic if _norm(cubic - guess) <= FOLD_JUMP * length else guess
             new = yield (guess, e, p0 + length, True)
-            if new.ok and np.linalg.norm(np.append(new.z, new.ay) - guess) > FOLD_JUMP * length:
+            if new.ok and _norm(np.append(new.z, new.ay) - guess) > FOLD_JUMP * length:
                 new.ok = False  # Newton jumped to another branch of solutions: too long a step
             if not new.ok:
                 h = length / 2
@@ -1117,6 +1117,12 @@ class VehicleGraph:
     def front_roll_stiffness_share(self, hp) -> float:
         kf = self.axle_roll_stiffness_Nm_per_rad(hp, "front")
         return kf / (kf + self.axle_roll_stiffness_Nm_per_rad(hp, "rear"))
+
+
+def _norm(v) -> float:
+    """The Euclidean norm of a 1-D array, as numpy's ``linalg.norm`` computes it (sqrt of v.v),
+    without its checks: it runs at every step of the grip search."""
+    return math.sqrt(float(v @ v))
 
 
 def _cubic(s0, y0, d0, s1, y1, d1, s):
