@@ -31,6 +31,7 @@ def test_failed_rows_are_left_out_and_counted(small):
     pd.testing.assert_frame_equal(a.pearson, ok[cols].astype(float).corr())
 
 
+@pytest.mark.slow  # over 3 s: the fast subset keeps to its 2 minutes
 def test_report_tables_match_independent_fits(small, tmp_path):
     df, a = small
     write_report(a, tmp_path, source="test")

@@ -113,6 +113,7 @@ def test_the_graph_at_factors_is_the_problem_with_its_bushings_scaled(bushed):
     assert suspopt.evaluate(bushed.with_offsets(CHANGES)).performance == alone.performance
 
 
+@pytest.mark.slow  # over 3 s: the fast subset keeps to its 2 minutes
 def test_rate_columns_are_central_differences_of_the_forward_model(bushed):
     """The Jacobian's rate columns [per %] by AD through the compliant rootfinder and the nested
     maximum equal central differences (+-0.1 %) of problems with that rate scaled, each evaluated on
@@ -227,6 +228,7 @@ def test_bad_rate_names_and_bounds_are_named(bushed):
     assert "h1_radial_pct" in msg and "bushing rate" in msg
 
 
+@pytest.mark.slow  # over 3 s: the fast subset keeps to its 2 minutes
 def test_a_whole_car_takes_its_front_rates():
     """A whole car's front bushings are variables too (its rear's are not, as its rear hardpoints
     are not): the graph at a factor vector solves the car of the scaled bushings (1e-12), and the

@@ -192,6 +192,7 @@ def mc(problem):
     return tolerance(problem, SIGMA_MM, monte_carlo=N_MC, seed=2024)
 
 
+@pytest.mark.slow  # over 3 s: the fast subset keeps to its 2 minutes
 def test_monte_carlo_sigma_agrees_with_first_order(mc):
     """Sample sigma against the first-order sigma, every quantity the hardpoints move.
 

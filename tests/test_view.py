@@ -184,6 +184,7 @@ def test_inverse_and_pareto_write_their_design_over_the_base(monkeypatch, tmp_pa
     assert not (tmp_path / "none").exists()
 
 
+@pytest.mark.slow  # over 3 s: the fast subset keeps to its 2 minutes
 def test_the_analysis_report_links_a_view_beside_it(tmp_path):
     from analysis_tables import synthetic_table
 
