@@ -104,7 +104,7 @@ def test_the_block_newton_solves_as_fast_newton():
     w = np.append(near.z, near.ay)
     asks = [(np.append(start.z, 6.0), graph._e_ay, 6.0, False), (w + 0.3 * e, e, float(e @ w) + 0.3, True)]
     block = graph._solve_columns(asks, np.tile(hp, (2, 1)))
-    qr = graph._points(np.array(graph._arc_columns(asks, np.tile(hp, (2, 1)), 1)))
+    qr = graph._points(graph._arc_columns(asks, graph._inputs(asks, np.tile(hp, (2, 1))), 1))
     for a, b in zip(block, qr, strict=True):
         assert a.ok and b.ok
         assert np.allclose(a.z, b.z, rtol=0, atol=1e-10) and abs(a.ay - b.ay) < 1e-10

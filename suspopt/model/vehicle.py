@@ -576,20 +576,21 @@ class VehicleGraph:
             # the tangent by a numeric sparse QR (a symbolic solve of this matrix costs more than Newton)
             dw = m.solve(jac_g, m.vertcat(*[0.0] * self.n_unknowns, 1.0), "qr")
             fns.append(m.Function(f"{name}_solve", [x], [m.vertcat(wx, out_x, res_x, dw, jac_rates @ dw)]))
-        if self.compiled:
-            from suspopt.model.engine import cache_dir
+        return self._compile(fns)
 
-            loaded = m.compile_functions(fns, cache_dir())
-            if loaded is None:
-                log.warning("no C compiler found: running the whole car in CasADi's virtual machine")
-                self.compiled = False
-            else:
-                fns = loaded
-        return fns
+    def _compile(self, fns) -> list:
+        """``fns`` compiled to C (cached) when the graph is, else as they are (CasADi's virtual
+        machine, with a warning where no C compiler is found)."""
+        if not self.compiled:
+            return fns
+        from suspopt.model.engine import cache_dir
 
-    def _solve(self, w0, e, p, hp, fold: bool = False) -> _Point:
-        return self._solve_columns([(w0, e, p, fold)], np.asarray(hp, dtype=float).reshape(1, -1), 1)[0]
-
+        loaded = m.compile_functions(fns, cache_dir())
+        if loaded is None:
+            log.warning("no C compiler found: running the whole car in CasADi's virtual machine")
+            self.compiled = False
+            return fns
+        return loaded
 
     # The continuations below are generators: each compiled solve they need they ask for by
     # yielding (w0, e, p, fold), and they are sent its _Point; what they return is their result.
@@ -600,15 +601,8 @@ class VehicleGraph:
 
     def run(self, steps, hp):
         """The result of the continuation ``steps`` (a generator of this class) for front
-        hardpoints ``hp`` [m], its solves called one after the other in this thread."""
-        hp = np.asarray(hp, dtype=float).ravel()
-        try:
-            ask = next(steps)
-            while True:
-                w0, e, p, fold = ask
-                ask = steps.send(self._solve(w0, e, p, hp, fold))
-        except StopIteration as done:
-            return done.value
+        hardpoints ``hp`` [m]: a lockstep of one."""
+        return self.run_batch([steps], np.asarray(hp, dtype=float).reshape(1, -1))[0]
 
     def run_batch(self, steps: list, hps, threads: int = 1) -> list:
         """The results of the continuations ``steps``, one per row of ``hps`` [m], solved in
@@ -646,15 +640,8 @@ class VehicleGraph:
             self.orders = self.orders + self._axle_orders(self.front_design_hp)
         rate_rows = [OUT.index(k) for k in RATES]
         block = vehicle_newton.BlockNewton(self, self._blocks, self.orders[2:], rate_rows)
-        if self.compiled:
-            from suspopt.model.engine import cache_dir
-
-            loaded = m.compile_functions(list(block.functions.values()), cache_dir())
-            if loaded is None:
-                log.warning("no C compiler found: running the whole car in CasADi's virtual machine")
-                self.compiled = False
-            else:
-                block.functions = dict(zip(block.functions, loaded, strict=True))
+        names, fns = zip(*block.functions.items(), strict=True)
+        block.functions = dict(zip(names, self._compile(list(fns)), strict=True))
         return block
 
     @cached_property
@@ -688,26 +675,37 @@ class VehicleGraph:
         axles = () if self._blocks is None else self._axle_orders(design)
         return (front, self.orders[1], *axles)
 
-    def _evaluate(self, name: str, x):
-        """The rows of ``name`` at the rows of ``x`` in one call, through this thread's CasADi
-        buffers, which read and write two arrays in place. Above 8 rows the map is of a multiple
-        of 8 (the last row repeated), so that few maps are built."""
+    def _evaluate(self, fn, x, threads: int = 1):
+        """The rows of function ``fn`` (one column in and out) at the rows of ``x``, in one call
+        mapped over them (on ``threads`` of CasADi's threads), through this thread's CasADi buffers,
+        which read and write two arrays in place. Above 8 rows the map is of a multiple of 8 (the
+        last row repeated), so that few maps are built."""
         n = len(x)
         size = n if n <= 8 else -(-n // 8) * 8
         buffers = self._local.__dict__.setdefault("maps", {})
-        if (name, size) not in buffers:
-            fn = self._block.functions[name]
-            mapped = fn if size == 1 else fn.map(size)
+        key = (fn.name(), size, threads)
+        if key not in buffers:
+            mapped = fn if size == 1 else fn.map(size, "thread", threads) if threads > 1 else fn.map(size)
             buf, evaluate = mapped.buffer()
             xb, yb = np.zeros((size, fn.nnz_in(0))), np.zeros((size, fn.nnz_out(0)))
             buf.set_arg(0, memoryview(xb))  # C order: a row is a column of the mapped input
             buf.set_res(0, memoryview(yb))
-            buffers[name, size] = (xb, yb, evaluate, buf, mapped)  # buf and mapped: the owners
-        xb, yb, evaluate = buffers[name, size][:3]
+            buffers[key] = (xb, yb, evaluate, buf, mapped)  # buf and mapped: the owners
+        xb, yb, evaluate = buffers[key][:3]
         xb[:n] = x
         xb[n:] = x[-1]
         evaluate()
         return yb[:n].copy()
+
+    def _inputs(self, asks, hps) -> np.ndarray:
+        """The rows (w0, e, p, hp) of the solves ``asks`` ((w0, e, p, fold) each) at ``hps``."""
+        nw = self._w
+        x = np.empty((len(asks), 2 * nw + 1 + self.n_hp))
+        x[:, :nw] = [a[0] for a in asks]
+        x[:, nw : 2 * nw] = [a[1] for a in asks]
+        x[:, 2 * nw] = [a[2] for a in asks]
+        x[:, 2 * nw + 1 :] = hps
+        return x
 
     def _solve_columns(self, asks, hps, threads: int = 1) -> list:
         """The _Points of the solves ``asks`` ((w0, e, p, fold) each) at the rows of ``hps``:
@@ -720,20 +718,16 @@ class VehicleGraph:
         more evaluation gives the tangent at its last iterate), as ``fast_newton`` does; at once
         where its iterate is not finite. A column whose eliminations met a small pivot at its start
         is solved again by ``fast_newton``. Without it, one call of the :attr:`_arc` functions."""
-        k, nw = len(asks), self._w
+        k, nw, inputs = len(asks), self._w, self._inputs(asks, hps)
         if self._block is None:
-            return self._points(np.array(self._arc_columns(asks, hps, threads)))
-        x = np.array([a[0] for a in asks], dtype=float).reshape(k, nw)
-        rest = np.empty((k, nw + 1 + self.n_hp))
-        rest[:, :nw] = [a[1] for a in asks]
-        rest[:, nw] = [a[2] for a in asks]
-        rest[:, nw + 1 :] = hps
+            return self._points(self._arc_columns(asks, inputs, threads))
+        x, rest = inputs[:, :nw].copy(), inputs[:, nw:]
         max_iter = np.array([FOLD_NEWTON_ITER if a[3] else MAX_ITER for a in asks])
         steps, final, poor = np.zeros(k, int), np.zeros(k, bool), np.zeros(k, bool)
         tangent = np.full((k, nw), np.nan)
         active = np.arange(k)
         while len(active):
-            col = self._evaluate("iterate", np.hstack([x[active], rest[active]]))
+            col = self._evaluate(self._block.functions["iterate"], np.hstack([x[active], rest[active]]))
             # the pivots at a column's start, its predictor: a diverging Newton's later iterates
             # leave the region any pivot order was chosen for, and fail with the QR as well
             first = (steps[active] == 0) & (col[:, 0] <= 1.0)  # and only from a guess near a solution
@@ -746,12 +740,12 @@ class VehicleGraph:
             norm = np.fmax.reduce(np.abs(step), axis=1, initial=0.0)  # as CasADi's: NaN skipped
             final[move] = (norm <= STEP_TOL) | (steps[move] >= max_iter[move])
             active = move[np.isfinite(x[move]).all(axis=1)]  # a lost one has no tangent: it failed
-        done = self._evaluate("finish", np.hstack([x, tangent, hps]))
+        done = self._evaluate(self._block.functions["finish"], np.hstack([x, tangent, hps]))
         n_out = len(OUT)
         cols = np.hstack([x, done[:, : n_out + 1], tangent, done[:, n_out + 1 :]])
         if poor.any():  # the design's pivot order did not fit: these by fast_newton's QR
             again = np.nonzero(poor)[0]
-            cols[again] = self._arc_columns([asks[i] for i in again], hps[again], threads)
+            cols[again] = self._arc_columns([asks[i] for i in again], inputs[again], threads)
         return self._points(cols)
 
     def _points(self, cols) -> list:
@@ -764,41 +758,17 @@ class VehicleGraph:
         return [_Point(c[: nw - 1], float(c[nw - 1]), c[nw:end], float(c[end]), bool(good),
                        c[end + 1 : d], c[d:]) for c, good in zip(cols, ok, strict=True)]  # fmt: skip
 
-    def _arc_columns(self, asks, hps, threads: int) -> list:
-        """The solved columns of ``asks`` by the :attr:`_arc` functions (``fast_newton``), those of
-        each kind in one mapped call."""
+    def _arc_columns(self, asks, inputs, threads: int) -> np.ndarray:
+        """The solved columns of ``asks`` (their :meth:`_inputs` rows ``inputs``) by the
+        :attr:`_arc` functions (``fast_newton``), those of each kind in one mapped call."""
         with _ARC_LOCK:  # built once, whichever thread needs it first
-            self._arc  # noqa: B018
-        out = [None] * len(asks)
+            fns = self._arc
+        out = np.empty((len(asks), fns[0].nnz_out(0)))
         for fold in (False, True):
             rows = [i for i, a in enumerate(asks) if a[3] == fold]
-            if not rows:
-                continue
-            n, nw = len(rows), self._w
-            x, y, evaluate = self._mapped(fold, n, threads)
-            x[:, :nw] = [asks[i][0] for i in rows]
-            x[:, nw : 2 * nw] = [asks[i][1] for i in rows]
-            x[:, 2 * nw] = [asks[i][2] for i in rows]
-            x[:, 2 * nw + 1 :] = hps[rows]
-            evaluate()
-            for i, col in zip(rows, y.copy(), strict=True):
-                out[i] = col
+            if rows:
+                out[rows] = self._evaluate(fns[fold], inputs[rows], threads)
         return out
-
-    def _mapped(self, fold: bool, n: int, threads: int):
-        """This thread's (input, output, evaluate) of the :attr:`_arc` function ``fold`` mapped
-        over n columns on ``threads`` threads: arrays of n rows, a row a column (CasADi's storage
-        is column-major), read and written in place through a buffer; kept for reuse."""
-        maps = self._local.__dict__.setdefault("maps", {})
-        key = (fold, n, threads)
-        if key not in maps:
-            fn = self._arc[fold].map(n, "thread", threads)
-            buf, evaluate = fn.buffer()
-            x, y = np.zeros((n, self._arc[fold].nnz_in(0))), np.zeros((n, self._arc[fold].nnz_out(0)))
-            buf.set_arg(0, memoryview(x))
-            buf.set_res(0, memoryview(y))
-            maps[key] = (x, y, evaluate, buf, fn)  # buf and fn: the owners
-        return maps[key][:3]
 
     def _at_steps(self, z0, ay):
         """Newton at ay from z0; the point's tangent is along ay (dz/day, 1)."""

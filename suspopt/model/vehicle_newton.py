@@ -99,10 +99,7 @@ class BlockNewton:
         border = (list(range(start, nu + 1)), list(range(n_body)) + [nu])
         if len(border[0]) != len(border[1]) or any(len(r) != len(c) for r, c in (front, rear)):
             return None
-        z, ay, res, _ = graph._outputs()
-        w = m.vertcat(z, ay)
-        e, p = m.sym("e", graph._w), m.sym("p")
-        pattern = np.array(m.jacobian(m.vertcat(res, m.dot(e, w) - p), w).sparsity(), dtype=bool)
+        pattern = np.array(graph._jacobian.sparsity_out(0), dtype=bool)
         if pattern[np.ix_(front[0], rear[1])].any() or pattern[np.ix_(rear[0], front[1])].any():
             return None
         return front, rear, border
