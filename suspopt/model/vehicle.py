@@ -556,14 +556,10 @@ class VehicleGraph:
         :attr:`tangent` in one call; with e along the curve the family passes the fold at the grip
         limit, where ay is a maximum in p (day/dp = 0) and the Jacobian in z alone is singular.
         Compiled to C when the graph is (``compiled``)."""
-        z, ay, res, out = self._outputs()
-        res, out = m.cse([res, out])  # equal subexpressions merged: fewer operations
-        w = m.vertcat(z, ay)
-        e, p = m.sym("e", self.n_unknowns + 1), m.sym("p")
-        g = m.vertcat(res, m.dot(e, w) - p)
+        w, e, p, res, out, g, jac = self._family
         g_fn = m.Function("vehicle_arc_g", [w, m.vertcat(e, p, self.hp)], [g], {"cse": True})
         rates = m.vertcat(*[out[OUT.index(k)] for k in RATES])
-        at_outputs = [out, m.norm_inf(res), m.jacobian(g, w), m.jacobian(rates, w)]
+        at_outputs = [out, m.norm_inf(res), jac, m.jacobian(rates, w)]
         at = m.Function("vehicle_arc_at", [w, e, p, self.hp], at_outputs, {"cse": True})
         nw = self._w
         x = m.msym("x", 2 * nw + 1 + self.n_hp)
@@ -651,13 +647,22 @@ class VehicleGraph:
         return vehicle_newton.BlockNewton.blocks(self, WHEELS, len(BODY))
 
     @cached_property
+    def _family(self):
+        """(w, e, p, the residual, OUT, g, dg/dw) of the family e.w = p, w = (z, ay): g is the
+        residual and that row; equal subexpressions merged (fewer operations). Both Newtons of the
+        driver and the pivot orders read it."""
+        z, ay, res, out = self._outputs()
+        res, out = m.cse([res, out])
+        w = m.vertcat(z, ay)
+        e, p = m.sym("e", self._w), m.sym("p")
+        g = m.vertcat(res, m.dot(e, w) - p)
+        return w, e, p, res, out, g, m.jacobian(g, w)
+
+    @cached_property
     def _jacobian(self):
         """(w, e, p, hp) -> the family's Jacobian dg/dw, in CasADi's virtual machine: for the pivot
         orders of a design."""
-        z, ay, res, _ = self._outputs()
-        w = m.vertcat(z, ay)
-        e, p = m.sym("e", self._w), m.sym("p")
-        jac = m.jacobian(m.vertcat(res, m.dot(e, w) - p), w)
+        w, e, p, _, _, _, jac = self._family
         return m.Function("vehicle_jacobian", [w, e, p, self.hp], [jac])
 
     def _axle_orders(self, design) -> tuple:

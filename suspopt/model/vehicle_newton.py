@@ -41,15 +41,9 @@ class BlockNewton:
     """
 
     def __init__(self, graph, blocks, orders, rate_rows):
-        self.graph = graph
-        nw, nu = graph._w, graph.n_unknowns
+        nw = graph._w
         (self.rows_f, self.cols_f), (self.rows_r, self.cols_r), (self.rows_b, self.cols_b) = blocks
-        z, ay, res, out = graph._outputs()
-        res, out = m.cse([res, out])
-        w = m.vertcat(z, ay)
-        e, p = m.sym("e", nw), m.sym("p")
-        g = m.vertcat(res, m.dot(e, w) - p)
-        jac = m.jacobian(g, w)
+        w, e, p, res, out, g, jac = graph._family
         u = np.eye(nw)[-1]
         rhs = m.horzcat(g, m.DM(u))
         nb = len(self.cols_b)
@@ -79,7 +73,6 @@ class BlockNewton:
         finish = m.substitute(finish, m.vertcat(w, graph.hp), m.vertcat(y[:nw], y[2 * nw :]))
         fns.append(m.Function("vehicle_block_finish", [y], [finish], {"cse": True}))
         self.functions = dict(zip(("iterate", "finish"), fns, strict=True))
-        self.nu, self.nw, self.nb = nu, nw, nb
 
     @staticmethod
     def blocks(graph, wheels, n_body):
